@@ -1,0 +1,1 @@
+"""One module per ``python -m sewnb`` command; each defines ``register(subparsers)``."""
