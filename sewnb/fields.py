@@ -1,0 +1,359 @@
+"""Implicit panel fields (paper §3.1, Eq. 1–2): normalization, exact SDF/UDF, query samples, cache.
+
+A panel is mapped into the unified square [-1, 1]^2 by a :class:`PanelFrame`. sewnb's choice is a
+*per-panel isotropic* frame: the bounding-box centre goes to the origin and the longest bbox side
+to ``2 * FILL`` (= 1.8), so a 10 cm cuff and a 120 cm skirt panel both span ~230 grid cells at
+resolution 256. The scale (cm per normalized unit) leaves the latent, so every stored latent keeps
+``frame.as_array() = [cx, cy, scale]`` next to it (it travels in the flow token). A global frame
+(``normalize_panel(panel, scale=S)``) is available for comparison (notebook 02 measures both).
+
+Fields, in normalized units, for a query point x:
+- ``d_c(x)``: signed distance to the closed boundary C (negative inside) — Eq. 1;
+- ``d_p(x) = min_{o in O} ||x - o||``: unsigned distance to the edge endpoints O — Eq. 2.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+FILL = 0.9          # the longest half-side of a panel's bbox maps to 0.9 (margin for the mesher)
+DENSITY = 0.004     # boundary sampling step in normalized units for curved edges (~0.1 cm on a 50 cm panel)
+_PAIR_BUDGET = 1 << 21  # point x segment pairs per chunk (memory ~ 16 MB of float64 per array)
+
+
+# ----------------------------------------------------------------------------- normalization
+@dataclass
+class PanelFrame:
+    """Similarity map cm -> normalized square: ``x_norm = (x_cm - center) / scale``."""
+
+    center: np.ndarray  # (2,) cm
+    scale: float        # cm per normalized unit
+
+    def to_norm(self, pts_cm):
+        return (np.asarray(pts_cm, float) - self.center) / self.scale
+
+    def to_cm(self, pts_norm):
+        return np.asarray(pts_norm, float) * self.scale + self.center
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self.center[0], self.center[1], self.scale], dtype=np.float64)
+
+    @classmethod
+    def from_array(cls, a) -> "PanelFrame":
+        a = np.asarray(a, dtype=np.float64)
+        return cls(center=a[:2].copy(), scale=float(a[2]))
+
+
+def frame_from_bbox(xmin, ymin, xmax, ymax, scale: float | None = None) -> PanelFrame:
+    """Centre the bbox; ``scale=None`` -> per-panel (longest side -> 2*FILL), else a global cm/unit."""
+    center = np.array([(xmin + xmax) / 2.0, (ymin + ymax) / 2.0])
+    if scale is None:
+        scale = max(xmax - xmin, ymax - ymin, 1e-9) / (2.0 * FILL)
+    return PanelFrame(center=center, scale=float(scale))
+
+
+def normalize_panel(panel, scale: float | None = None) -> PanelFrame:
+    """The frame of a :class:`sewnb.pattern.Panel` (per-panel unless a global ``scale`` in cm is given)."""
+    return frame_from_bbox(*panel.bbox(), scale=scale)
+
+
+# ----------------------------------------------------------------------------- exact distances
+def _closed_segments(boundary: np.ndarray):
+    a = np.asarray(boundary, dtype=np.float64)
+    return a, np.roll(a, -1, axis=0)
+
+
+def _chunks(n_points: int, n_segments: int):
+    step = max(1, _PAIR_BUDGET // max(1, n_segments))
+    for i in range(0, n_points, step):
+        yield slice(i, min(n_points, i + step))
+
+
+def polyline_distance(points, boundary, closed: bool = True) -> np.ndarray:
+    """Unsigned distance of points (N,2) to a polyline (M,2) (closed loop by default), chunked."""
+    p = np.asarray(points, dtype=np.float64)
+    a, b = _closed_segments(boundary)
+    if not closed:
+        a, b = a[:-1], b[:-1]
+    ab = b - a
+    ab2 = np.maximum((ab ** 2).sum(1), 1e-300)
+    out = np.empty(len(p))
+    for sl in _chunks(len(p), len(a)):
+        ap = p[sl, None, :] - a[None]                              # (n, M, 2)
+        t = np.clip((ap * ab[None]).sum(-1) / ab2[None], 0.0, 1.0)
+        d2 = ((ap - t[..., None] * ab[None]) ** 2).sum(-1)
+        out[sl] = np.sqrt(d2.min(1))
+    return out
+
+
+def inside(points, boundary) -> np.ndarray:
+    """Even-odd point-in-polygon test (vectorised crossing number), (N,) bool."""
+    p = np.asarray(points, dtype=np.float64)
+    a, b = _closed_segments(boundary)
+    out = np.empty(len(p), dtype=bool)
+    for sl in _chunks(len(p), len(a)):
+        px, py = p[sl, 0:1], p[sl, 1:2]
+        straddle = (a[None, :, 1] > py) != (b[None, :, 1] > py)
+        dy = np.where(b[:, 1] == a[:, 1], 1.0, b[:, 1] - a[:, 1])
+        xcross = a[None, :, 0] + (py - a[None, :, 1]) * (b[None, :, 0] - a[None, :, 0]) / dy[None]
+        out[sl] = (straddle & (px < xcross)).sum(1) % 2 == 1
+    return out
+
+
+def sdf(points, boundary) -> np.ndarray:
+    """Exact signed distance to the closed polyline ``boundary`` (Eq. 1), negative inside."""
+    d = polyline_distance(points, boundary)
+    return np.where(inside(points, boundary), -d, d)
+
+
+def udf(points, endpoints, truncate: float | None = None) -> np.ndarray:
+    """Eq. 2: ``d_p(x) = min_o ||x - o||``; ``truncate`` clips it (a truncated UDF for training)."""
+    p = np.asarray(points, dtype=np.float64)
+    o = np.asarray(endpoints, dtype=np.float64)
+    d = np.sqrt(((p[:, None, :] - o[None]) ** 2).sum(-1).min(1))
+    return d if truncate is None else np.minimum(d, truncate)
+
+
+# ----------------------------------------------------------------------------- sampling
+@dataclass
+class QueryMix:
+    """Fractions of query points: uniform in [-1,1]^2, Gaussian around the boundary, around endpoints.
+
+    Near-boundary offsets use two standard deviations (half the points each): a tight one that
+    pins the zero level and a wide one for the far field.
+    """
+
+    uniform: float = 0.25
+    near_boundary: float = 0.5
+    near_endpoint: float = 0.25
+    sigma_boundary: tuple = (0.01, 0.08)
+    sigma_endpoint: float = 0.03
+
+    def counts(self, n: int) -> tuple[int, int, int]:
+        w = np.array([self.uniform, self.near_boundary, self.near_endpoint], float)
+        if (w < 0).any() or w.sum() <= 0:
+            from .errors import ConfigError
+
+            raise ConfigError(f"query mix fractions must be >= 0 and not all zero, got {w.tolist()}")
+        c = np.floor(w / w.sum() * n).astype(int)
+        c[int(np.argmax(w))] += n - c.sum()
+        return int(c[0]), int(c[1]), int(c[2])
+
+
+def boundary_points(boundary, n: int, rng=None) -> np.ndarray:
+    """n points uniform in arc length on the closed polyline (the encoder's input set)."""
+    rng = np.random.default_rng(rng)
+    a, b = _closed_segments(boundary)
+    seg = np.linalg.norm(b - a, axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    s = rng.uniform(0.0, cum[-1], n)
+    i = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(a) - 1)
+    t = ((s - cum[i]) / np.maximum(seg[i], 1e-300))[:, None]
+    return a[i] + t * (b[i] - a[i])
+
+
+def sample_queries(boundary, endpoints, n: int, mix: QueryMix | None = None, rng=None) -> np.ndarray:
+    """Query points (n,2) in [-1,1]^2 mixing uniform, near-boundary and near-endpoint samples."""
+    mix = mix or QueryMix()
+    rng = np.random.default_rng(rng)
+    nu, nb, ne = mix.counts(n)
+    parts = [rng.uniform(-1.0, 1.0, (nu, 2))]
+    if nb:
+        sig = np.where(np.arange(nb) % 2 == 0, mix.sigma_boundary[0], mix.sigma_boundary[1])
+        parts.append(boundary_points(boundary, nb, rng) + rng.normal(size=(nb, 2)) * sig[:, None])
+    if ne:
+        o = np.asarray(endpoints, float)
+        parts.append(o[rng.integers(0, len(o), ne)] + rng.normal(size=(ne, 2)) * mix.sigma_endpoint)
+    q = np.concatenate(parts)
+    return np.clip(q, -1.0, 1.0)[rng.permutation(n)]
+
+
+# ----------------------------------------------------------------------------- per panel
+@dataclass
+class PanelSamples:
+    """Training samples of one panel, all in normalized units (frame maps back to cm)."""
+
+    boundary: np.ndarray   # (Nb,2) encoder input points on the boundary
+    query: np.ndarray      # (Nq,2)
+    sdf: np.ndarray        # (Nq,)
+    udf: np.ndarray        # (Nq,)
+    endpoints: np.ndarray  # (K,2)
+    frame: PanelFrame
+    polygon: np.ndarray = field(repr=False, default=None)  # dense closed boundary (M,2), normalized
+
+
+def panel_outline(panel, frame: PanelFrame | None = None, density: float = DENSITY):
+    """(frame, dense boundary (M,2) normalized, endpoints (K,2) normalized) of a Panel."""
+    frame = frame or normalize_panel(panel)
+    poly = frame.to_norm(panel.polygon(spacing=density * frame.scale))
+    return frame, poly, frame.to_norm(panel.endpoints())
+
+
+def panel_fields(panel, n_boundary: int = 512, n_query: int = 4096, mix: QueryMix | None = None,
+                 rng=None, scale: float | None = None, density: float = DENSITY) -> PanelSamples:
+    """Boundary points, query points and exact (d_c, d_p) of one :class:`Panel`."""
+    rng = np.random.default_rng(rng)
+    frame, poly, ends = panel_outline(panel, normalize_panel(panel, scale), density)
+    q = sample_queries(poly, ends, n_query, mix, rng)
+    return PanelSamples(boundary=boundary_points(poly, n_boundary, rng), query=q, sdf=sdf(q, poly),
+                        udf=udf(q, ends), endpoints=ends, frame=frame, polygon=poly)
+
+
+# ----------------------------------------------------------------------------- exact torch field
+class ExactField:
+    """The ground-truth field of B panels as a torch callable ``x (B,N,2) -> (B,N,2) [d_c, d_p]``.
+
+    Differentiable in x: the nearest boundary segment / endpoint is found without grad (chunked),
+    then the distance to it is recomputed with autograd, so ``∇_x d_c`` is the exact unit normal
+    direction. Accepts Panels (normalized per panel unless ``scale``) or ``(polygon, endpoints)``
+    array pairs already in normalized units.
+    """
+
+    def __init__(self, panels, scale: float | None = None, density: float = DENSITY):
+        self.polygons, self.endpoints, self.frames = [], [], []
+        for p in panels:
+            if isinstance(p, (tuple, list)):
+                poly, ends = np.asarray(p[0], float), np.asarray(p[1], float)
+                frame = None
+            else:
+                frame, poly, ends = panel_outline(p, normalize_panel(p, scale), density)
+            self.polygons.append(poly)
+            self.endpoints.append(ends)
+            self.frames.append(frame)
+
+    @property
+    def n_panels(self) -> int:
+        return len(self.polygons)
+
+    def subset(self, idx) -> "ExactField":
+        f = ExactField([])
+        f.polygons = [self.polygons[i] for i in idx]
+        f.endpoints = [self.endpoints[i] for i in idx]
+        f.frames = [self.frames[i] for i in idx]
+        return f
+
+    @staticmethod
+    def _one(x, poly, ends):
+        import torch
+
+        a = torch.as_tensor(poly, dtype=x.dtype)
+        b = torch.roll(a, -1, 0)
+        ab = b - a
+        ab2 = (ab ** 2).sum(1).clamp_min(1e-300)
+        xd = x.detach()
+        idx = torch.empty(len(x), dtype=torch.long)
+        with torch.no_grad():
+            for sl in _chunks(len(x), len(a)):
+                ap = xd[sl, None, :] - a[None]
+                t = ((ap * ab[None]).sum(-1) / ab2[None]).clamp(0, 1)
+                idx[sl] = ((ap - t[..., None] * ab[None]) ** 2).sum(-1).argmin(1)
+            sign = torch.as_tensor(np.where(inside(xd.numpy(), poly), -1.0, 1.0), dtype=x.dtype)
+        sa, sab = a[idx], ab[idx]
+        t = (((x - sa) * sab).sum(-1) / ab2[idx]).clamp(0, 1)
+        dc = ((x - sa - t[:, None] * sab) ** 2).sum(-1).clamp_min(1e-24).sqrt() * sign
+        o = torch.as_tensor(ends, dtype=x.dtype)
+        with torch.no_grad():
+            j = ((xd[:, None, :] - o[None]) ** 2).sum(-1).argmin(1)
+        dp = ((x - o[j]) ** 2).sum(-1).clamp_min(1e-24).sqrt()
+        return torch.stack([dc, dp], -1)
+
+    def __call__(self, x):
+        import torch
+
+        if x.shape[0] != self.n_panels:
+            from .errors import ConfigError
+
+            raise ConfigError(f"ExactField holds {self.n_panels} panels but got a batch of {x.shape[0]}")
+        return torch.stack([self._one(x[i], self.polygons[i], self.endpoints[i]) for i in range(len(x))])
+
+
+# ----------------------------------------------------------------------------- dataset cache
+CACHE_VERSION = 1
+
+
+def iter_panels(patterns):
+    """(pattern name, panel name, Panel) for Patterns, a directory of specs, or spec paths."""
+    from .pattern import load_pattern
+
+    if isinstance(patterns, (str, Path)):
+        patterns = spec_files(patterns)
+    for p in patterns:
+        pat = load_pattern(p) if isinstance(p, (str, Path)) else p
+        for name in pat.panel_order:
+            yield pat.name, name, pat.panels[name]
+
+
+def spec_files(directory) -> list[Path]:
+    """GCD-layout ``*_specification.json`` files under ``directory`` (else every ``*.json``), sorted."""
+    d = Path(directory)
+    files = sorted(d.rglob("*_specification.json"))
+    return files or sorted(f for f in d.rglob("*.json") if not f.name.startswith("."))
+
+
+def _pad(arrays, width: int) -> np.ndarray:
+    out = np.zeros((len(arrays), width, 2))
+    for i, a in enumerate(arrays):
+        out[i, : len(a)] = a
+    return out
+
+
+def build_cache(patterns, out_npz, n_boundary: int = 512, n_query: int = 4096, mix: QueryMix | None = None,
+                seed: int = 0, scale: float | None = None, progress: bool = True) -> dict:
+    """Exact samples of every panel in a dataset, written atomically to one ``.npz``.
+
+    Arrays: ``boundary (P,Nb,2)``, ``query (P,Nq,2)``, ``sdf/udf (P,Nq)``, ``endpoints (P,Kmax,2)``
+    zero-padded with ``n_endpoints (P,)``, ``frame (P,3)`` = [cx, cy, scale], ``pattern``/``panel``
+    names and ``config`` (JSON). If ``out_npz`` already holds the same config and sources, it is
+    reused (the command is cheap to rerun).
+    """
+    from tqdm.auto import tqdm
+
+    from .io_utils import atomic_open
+
+    mix = mix or QueryMix()
+    if isinstance(patterns, (str, Path)):
+        patterns = spec_files(patterns)
+    sources = [str(p) if isinstance(p, (str, Path)) else p.name for p in patterns]
+    config = dict(version=CACHE_VERSION, n_boundary=n_boundary, n_query=n_query, mix=mix.__dict__,
+                  seed=seed, scale=scale, density=DENSITY,
+                  sources_sha=hashlib.sha256("\n".join(sources).encode()).hexdigest())
+    config_json = json.dumps(config, sort_keys=True, default=list)
+    out_npz = Path(out_npz)
+    if out_npz.exists():
+        try:
+            old = load_cache(out_npz)
+            if str(old["config"]) == config_json:
+                return old
+        except Exception:  # unreadable/old cache: rebuild
+            pass
+    rng = np.random.default_rng(seed)
+    rows = {k: [] for k in ("boundary", "query", "sdf", "udf", "endpoints", "frame", "pattern", "panel")}
+    bar = tqdm(list(patterns), desc="fields", unit="pattern", disable=not progress)
+    for src in bar:
+        for pat_name, name, panel in iter_panels([src]):
+            s = panel_fields(panel, n_boundary, n_query, mix, rng, scale)
+            for k, v in (("boundary", s.boundary), ("query", s.query), ("sdf", s.sdf), ("udf", s.udf),
+                         ("endpoints", s.endpoints), ("frame", s.frame.as_array()),
+                         ("pattern", pat_name), ("panel", name)):
+                rows[k].append(v)
+    n_end = np.array([len(e) for e in rows["endpoints"]], dtype=np.int64)
+    arrays = dict(
+        boundary=np.asarray(rows["boundary"], np.float32), query=np.asarray(rows["query"], np.float32),
+        sdf=np.asarray(rows["sdf"], np.float32), udf=np.asarray(rows["udf"], np.float32),
+        endpoints=_pad(rows["endpoints"], int(n_end.max(initial=1))).astype(np.float32),
+        n_endpoints=n_end, frame=np.asarray(rows["frame"], np.float64).reshape(-1, 3),
+        pattern=np.asarray(rows["pattern"], dtype=str), panel=np.asarray(rows["panel"], dtype=str),
+        config=np.asarray(config_json))
+    with atomic_open(out_npz, "wb") as f:
+        np.savez_compressed(f, **arrays)
+    return arrays
+
+
+def load_cache(path) -> dict:
+    """The arrays of a :func:`build_cache` file as a dict (``config`` as its JSON string)."""
+    with np.load(path, allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}
