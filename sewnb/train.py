@@ -1,0 +1,225 @@
+"""One trainer for every sewnb model (VAE, flow, stitch, image encoder).
+
+- step-based, with a global batch drawn from a seeded permutation per epoch, so a run is a pure
+  function of (seed, config) — whether it runs in one process or under
+  ``torchrun --nproc_per_node=K`` (gloo, DistributedDataParallel: each rank takes its slice of
+  the same global batch; DDP averages the gradients, which equals the single-process gradient
+  of the global mean loss);
+- tqdm progress, periodic validation, learning-rate warm-up + cosine schedule, gradient clipping;
+- a checkpoint ``run_dir/last.pt`` (model, optimiser, RNG states, history) written atomically
+  every ``ckpt_every`` steps; ``fit()`` resumes from it, so a killed run ends where an
+  uninterrupted one ends.
+"""
+from __future__ import annotations
+
+import io
+import math
+import os
+import random
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import torch
+import torch.distributed as dist
+from tqdm.auto import tqdm
+
+from .errors import CheckpointError, ConfigError
+from .io_utils import atomic_write_bytes
+
+
+@dataclass
+class TrainConfig:
+    steps: int = 1000
+    batch_size: int = 32          # global batch (split across ranks under DDP)
+    lr: float = 1e-3
+    weight_decay: float = 0.0
+    lr_schedule: str = "cosine"   # "cosine" | "constant"
+    warmup: int = 0
+    grad_clip: float | None = None
+    val_every: int = 0            # 0: no periodic validation (still validated at the end if possible)
+    ckpt_every: int = 0           # 0: checkpoint only at the end
+    log_every: int = 10
+    seed: int = 0
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def lr_at(self, step: int) -> float:
+        if self.warmup and step < self.warmup:
+            return self.lr * (step + 1) / self.warmup
+        if self.lr_schedule == "constant":
+            return self.lr
+        if self.lr_schedule == "cosine":
+            span = max(1, self.steps - self.warmup)
+            prog = min(1.0, (step - self.warmup) / span)
+            return self.lr * 0.5 * (1.0 + math.cos(math.pi * prog))
+        raise ConfigError(f"unknown lr_schedule {self.lr_schedule!r} (use 'cosine' or 'constant')")
+
+
+def dist_info() -> tuple[int, int]:
+    """(rank, world_size); initialises the gloo process group when launched by torchrun."""
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    if world > 1 and not dist.is_initialized():
+        dist.init_process_group("gloo")
+    if dist.is_initialized():
+        return dist.get_rank(), dist.get_world_size()
+    return 0, 1
+
+
+def default_collate(items):
+    return torch.utils.data.default_collate(items)
+
+
+class Trainer:
+    """``Trainer(model, loss_fn, train_set, cfg, ...).fit()``.
+
+    ``loss_fn(model, batch) -> (loss, logs)``; ``val_fn(model) -> dict`` (rank 0 only).
+    ``callbacks``: functions ``cb(trainer, step)`` called after every optimiser step.
+    """
+
+    def __init__(self, model: torch.nn.Module, loss_fn: Callable, train_set, cfg: TrainConfig,
+                 val_set=None, run_dir=None, collate_fn=None, val_fn: Callable | None = None,
+                 callbacks=(), progress: bool = True):
+        self.cfg = cfg
+        self.rank, self.world = dist_info()
+        if cfg.batch_size % self.world:
+            raise ConfigError(f"batch_size {cfg.batch_size} is not divisible by world size {self.world}")
+        if len(train_set) < cfg.batch_size:
+            raise ConfigError(f"training set has {len(train_set)} items, fewer than one batch ({cfg.batch_size})")
+        self.module = model
+        self.model = torch.nn.parallel.DistributedDataParallel(model) if self.world > 1 else model
+        self.loss_fn, self.train_set, self.val_set = loss_fn, train_set, val_set
+        self.collate = collate_fn or default_collate
+        self.val_fn = val_fn
+        self.callbacks = list(callbacks)
+        self.run_dir = Path(run_dir) if run_dir else None
+        self.progress = progress and self.rank == 0
+        self.opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+        self.step = 0
+        self.history = {"step": [], "loss": [], "logs": [], "val": [], "wall_s": 0.0}
+
+    # -- batches -------------------------------------------------------------------------------
+    @property
+    def steps_per_epoch(self) -> int:
+        return len(self.train_set) // self.cfg.batch_size
+
+    def batch_indices(self, step: int) -> np.ndarray:
+        """This rank's slice of the global batch for ``step`` (pure function of seed and step)."""
+        epoch, k = divmod(step, self.steps_per_epoch)
+        perm = np.random.default_rng([self.cfg.seed, epoch]).permutation(len(self.train_set))
+        b = self.cfg.batch_size
+        glob = perm[k * b:(k + 1) * b]
+        per = b // self.world
+        return glob[self.rank * per:(self.rank + 1) * per]
+
+    def _batch(self, step: int):
+        epoch = step // self.steps_per_epoch
+        if hasattr(self.train_set, "set_epoch"):
+            self.train_set.set_epoch(epoch)
+        return self.collate([self.train_set[int(i)] for i in self.batch_indices(step)])
+
+    # -- checkpoint / resume ------------------------------------------------------------------
+    @property
+    def ckpt_path(self) -> Path | None:
+        return self.run_dir / "last.pt" if self.run_dir else None
+
+    def save_state(self) -> None:
+        if self.rank != 0 or self.ckpt_path is None:
+            return
+        state = {
+            "step": self.step, "model": self.module.state_dict(), "opt": self.opt.state_dict(),
+            "cfg": self.cfg.to_dict(), "history": self.history,
+            "rng": {"torch": torch.get_rng_state(), "numpy": np.random.get_state(),
+                    "python": random.getstate()},
+        }
+        buf = io.BytesIO()
+        torch.save(state, buf)
+        atomic_write_bytes(self.ckpt_path, buf.getvalue())
+
+    def load_state(self) -> bool:
+        if self.ckpt_path is None or not self.ckpt_path.is_file():
+            return False
+        state = torch.load(self.ckpt_path, map_location="cpu", weights_only=False)
+        saved = dict(state["cfg"])
+        if saved != self.cfg.to_dict():
+            diff = [f"{k}: {saved.get(k)!r} vs {v!r}" for k, v in self.cfg.to_dict().items() if saved.get(k) != v]
+            raise CheckpointError("resume state was written with another training config: " + "; ".join(diff)
+                                  + " (delete it or use another run_dir)", file=self.ckpt_path)
+        self.module.load_state_dict(state["model"])
+        self.opt.load_state_dict(state["opt"])
+        self.history = state["history"]
+        self.step = int(state["step"])
+        torch.set_rng_state(state["rng"]["torch"])
+        np.random.set_state(state["rng"]["numpy"])
+        random.setstate(state["rng"]["python"])
+        return True
+
+    # -- loop ---------------------------------------------------------------------------------
+    def _mean_over_ranks(self, x: float) -> float:
+        if self.world == 1:
+            return x
+        t = torch.tensor([x], dtype=torch.float64)
+        dist.all_reduce(t)
+        return float(t.item()) / self.world
+
+    def validate(self) -> dict:
+        self.module.eval()
+        metrics = {}
+        if self.val_set is not None and len(self.val_set):
+            b = self.cfg.batch_size
+            tot, n = 0.0, 0
+            for i in range(0, len(self.val_set), b):
+                items = [self.val_set[j] for j in range(i, min(i + b, len(self.val_set)))]
+                loss, _ = self.loss_fn(self.module, self.collate(items))
+                tot += float(loss.detach()) * len(items)
+                n += len(items)
+            metrics["val_loss"] = tot / n
+        if self.val_fn is not None:
+            metrics.update(self.val_fn(self.module))
+        self.module.train()
+        return metrics
+
+    def fit(self) -> dict:
+        cfg = self.cfg
+        resumed = self.load_state()
+        if not resumed:  # per-rank stream for in-loss randomness (e.g. the VAE's reparameterisation)
+            torch.manual_seed(cfg.seed * 1000 + self.rank)
+        self.model.train()
+        t0 = time.perf_counter() - self.history["wall_s"]
+        bar = tqdm(total=cfg.steps, initial=self.step, disable=not self.progress, desc="train",
+                   dynamic_ncols=True, leave=False)
+        while self.step < cfg.steps:
+            for g in self.opt.param_groups:
+                g["lr"] = cfg.lr_at(self.step)
+            loss, logs = self.loss_fn(self.model, self._batch(self.step))
+            if not torch.isfinite(loss):
+                raise ConfigError(f"non-finite loss {float(loss.detach())} at step {self.step} (lower the learning rate?)")
+            self.opt.zero_grad(set_to_none=True)
+            loss.backward()
+            if cfg.grad_clip:
+                torch.nn.utils.clip_grad_norm_(self.module.parameters(), cfg.grad_clip)
+            self.opt.step()
+            self.step += 1
+            if self.step % max(1, cfg.log_every) == 0 or self.step == cfg.steps:
+                self.history["step"].append(self.step)
+                self.history["loss"].append(self._mean_over_ranks(float(loss.detach())))
+                self.history["logs"].append({k: float(v) for k, v in logs.items()})
+                bar.set_postfix(loss=f"{self.history['loss'][-1]:.4g}")
+            if cfg.val_every and self.step % cfg.val_every == 0 and self.rank == 0:
+                self.history["val"].append({"step": self.step, **self.validate()})
+            self.history["wall_s"] = time.perf_counter() - t0
+            if cfg.ckpt_every and self.step % cfg.ckpt_every == 0:
+                self.save_state()
+            bar.update(1)
+            for cb in self.callbacks:
+                cb(self, self.step)
+        bar.close()
+        if self.rank == 0 and (not self.history["val"] or self.history["val"][-1]["step"] != self.step) \
+                and (self.val_set is not None or self.val_fn is not None):
+            self.history["val"].append({"step": self.step, **self.validate()})
+        self.history["wall_s"] = time.perf_counter() - t0
+        self.save_state()
+        return self.history
