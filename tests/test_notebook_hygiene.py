@@ -1,0 +1,71 @@
+"""Notebook hygiene, checked before any notebook runs: names, map, stripped outputs, kernel, imports."""
+import ast
+import importlib.util
+import json
+import re
+
+import pytest
+
+from sewnb.tour import NOTEBOOKS, notebooks_dir
+
+FILES = sorted(notebooks_dir().glob("*.ipynb"))
+NAME_RE = re.compile(r"^(\d\d)_[a-z0-9]+(_[a-z0-9]+)*\.ipynb$")
+
+
+def load(path):
+    return json.loads(path.read_text())
+
+
+def code_cells(nb):
+    return [c for c in nb["cells"] if c["cell_type"] == "code"]
+
+
+def test_map_numbers_are_contiguous_and_unique():
+    assert [e.number for e in NOTEBOOKS] == list(range(len(NOTEBOOKS)))
+    assert len({e.slug for e in NOTEBOOKS}) == len(NOTEBOOKS)
+
+
+def test_every_notebook_file_is_named_and_in_the_map():
+    assert FILES, "notebooks/ has no notebooks"
+    names = {e.filename for e in NOTEBOOKS}
+    for f in FILES:
+        assert NAME_RE.match(f.name), f"{f.name}: name must be NN_slug.ipynb"
+        assert f.name in names, f"{f.name} is not in sewnb.tour.NOTEBOOKS"
+
+
+def test_notebook_numbers_are_unique_and_the_tour_exists():
+    numbers = [int(f.name[:2]) for f in FILES]
+    assert len(numbers) == len(set(numbers)), "two notebooks share a number"
+    assert 0 in numbers, "00_tour.ipynb is missing"
+
+
+@pytest.mark.parametrize("path", FILES, ids=[f.name for f in FILES])
+def test_stripped_and_python3_kernel(path):
+    nb = load(path)
+    assert nb["metadata"].get("kernelspec", {}).get("name") == "python3", f"{path.name}: kernelspec must be python3"
+    for i, c in enumerate(code_cells(nb)):
+        assert not c.get("outputs"), f"{path.name}: code cell {i} has stored outputs (strip them)"
+        assert c.get("execution_count") is None, f"{path.name}: code cell {i} has an execution count"
+
+
+@pytest.mark.parametrize("path", FILES, ids=[f.name for f in FILES])
+def test_first_cell_is_setup_and_no_relative_data_paths(path):
+    cells = code_cells(load(path))
+    assert cells and "sewnb.setup(" in "".join(cells[0]["source"]), f"{path.name}: first code cell must call sewnb.setup"
+    for i, c in enumerate(cells):
+        src = "".join(c["source"])
+        assert "../" not in src, f"{path.name}: cell {i} uses a ../ path (ask sewnb for paths)"
+
+
+@pytest.mark.parametrize("path", FILES, ids=[f.name for f in FILES])
+def test_every_import_resolves(path):
+    for i, c in enumerate(code_cells(load(path))):
+        src = "\n".join(l for l in "".join(c["source"]).splitlines() if not l.lstrip().startswith(("%", "!")))
+        for node in ast.walk(ast.parse(src)):
+            mods = []
+            if isinstance(node, ast.Import):
+                mods = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                mods = [node.module]
+            for m in mods:
+                assert importlib.util.find_spec(m) is not None, f"{path.name}: cell {i} imports {m}, which is not installed"

@@ -1,0 +1,102 @@
+"""Source of notebooks/00_tour.ipynb: `python -m tools.notebooks.make_00_tour`."""
+from tools.nbtools import code, md, write_notebook
+
+CELLS = [
+    md("""
+    # 00 · A tour of sewnb
+
+    **Aim.** See the whole method of *Learning Sewing Patterns via Latent Flow Matching of Implicit
+    Fields* (Cao, Li, Dumery, Li — SIGGRAPH 2026) at a glance, learn how the notebooks run (quick vs
+    full mode), and find the notebook for each part of the paper.
+
+    Every notebook starts with one set-up call: it seeds python, numpy and torch, sets torch's
+    thread count from `SEWNB_THREADS`, turns on flush-to-zero for denormal floats (Softplus(β=100)
+    networks are ~10× slower on this kind of CPU without it) and prints the environment.
+    """),
+    code("""
+    import sewnb
+    env = sewnb.setup(seed=0)
+    """),
+    md("""
+    ## Theory: the method in one figure
+
+    A **sewing pattern** is a set of flat 2D *panels* (closed loops of edges: lines, quadratic and
+    cubic Béziers, circular arcs), *stitches* (pairs of edges to sew together) and a 3D placement
+    (translation $T$, rotation $R$) of every panel around a body.
+
+    The paper represents each panel by two implicit fields over the square $[-1,1]^2$,
+    $(d_c, d_p) = f(\\mathbf{x}, \\mathbf{z})$: the signed distance $d_c$ to the panel's boundary and
+    the unsigned distance $d_p$ to its vertices. A VAE learns a latent code $\\mathbf{z}$ per panel;
+    a garment becomes a *set* of tokens $[\\mathbf{z}, T, R]$, and a transformer (DiT) learns to
+    generate such sets by flow matching. Meshing the fields gives panels and edges back, a stitch
+    model sews them, and a cloth solver drapes them on a body.
+    """),
+    code("""
+    from sewnb import tour
+    ax = tour.draw_pipeline()
+    """),
+    md("""
+    ## Practical: run modes
+
+    Training the models of the paper takes hours even at tutorial scale, so every notebook runs in
+    one of two modes, read from `SEWNB_MODE` (quick is the default when `CI` is set):
+
+    - **quick** — train a few steps to prove the code runs, then load the shipped checkpoint from
+      `data_samples/checkpoints/` (its config, metrics and sha256 travel with it);
+    - **full** — retrain from scratch with the documented tutorial preset (`make tutorial MODE=full`).
+
+    Code never branches on the mode beyond sizes and step counts: `sewnb.by_mode(quick=..., full=...)`.
+    """),
+    code("""
+    steps = sewnb.by_mode(quick=20, full=20_000)
+    print(f"mode = {sewnb.run_mode()}, a training loop here would run {steps} steps")
+    assert sewnb.run_mode() in ("quick", "full")
+    assert steps == (20 if sewnb.is_quick() else 20_000)
+    """),
+    md("""
+    ## The notebook map
+
+    One notebook per concept, in the order of the paper. *planned* notebooks are written by later
+    milestones of the project; the map is the single list the test-suite checks the folder against.
+    """),
+    code("""
+    from sewnb.report import format_table
+    rows = tour.notebook_table()
+    print(format_table(rows))
+    ready = [r for r in rows if r["status"] == "ready"]
+    assert ready[0]["notebook"] == "00_tour.ipynb"
+    tour.key("notebooks ready", len(ready), "{:d}")
+    """),
+    md("""
+    ## Where things live
+
+    Notebooks never build paths with `../`: sewnb resolves them. `data_samples/` holds small,
+    regenerable artefacts shipped with the repo (sample patterns, tutorial checkpoints); the cache
+    holds what can be recomputed (field samples, body SDF grids). Real GarmentCodeData samples, when
+    present beside the repository, are used for evaluation only — never for training.
+    """),
+    code("""
+    from sewnb import config
+    print("data_samples :", config.data_dir())
+    print("checkpoints  :", config.checkpoint_dir())
+    print("cache        :", config.cache_dir())
+    print("real GCD data:", config.shared_data_dir() or "(absent: the tutorial generates its own garments)")
+    assert config.data_dir().is_dir()
+    """),
+    md("""
+    ## Discussion
+
+    - The paper trains on GarmentCodeData (~115k garments) on GPUs; sewnb trains on garments it
+      generates itself with a parametric generator in GarmentCode's format, at laptop scale, and
+      evaluates on held-out sewnb garments *and* on real GarmentCodeData samples.
+    - Every number a notebook prints is asserted in the cell that computes it, and `make tutorial`
+      collects those numbers into its summary.
+
+    **Quiz.** (1) Why must the flow model be order-agnostic over panels (no positional encoding)?
+    (2) Why does the pattern need a separate field $d_p$ for vertices, when $d_c$ already describes
+    the outline?
+    """),
+]
+
+if __name__ == "__main__":
+    write_notebook("notebooks/00_tour.ipynb", CELLS)
