@@ -1,0 +1,10 @@
+"""Sewing patterns: the data model, its geometry, GarmentCode JSON I/O, validation,
+canonical form and export (SVG, meshes, plots)."""
+from .gcio import load_pattern, pattern_from_dict, pattern_to_dict, save_pattern
+from .model import Edge, Panel, Pattern, Stitch
+from .validate import Problem, validate_file
+
+__all__ = [
+    "Edge", "Panel", "Stitch", "Pattern", "Problem",
+    "load_pattern", "save_pattern", "pattern_to_dict", "pattern_from_dict", "validate_file",
+]
