@@ -1,0 +1,157 @@
+"""The panel VAE of Sec. 3.1: boundary points -> (mu, log sigma^2) -> z -> f(x, z) = (d_c, d_p).
+
+* Encoder: a point transformer (:mod:`sewnb.models.point_transformer`) over points sampled
+  on the panel boundary in the normalized square (positions only), a linear head to
+  ``mu`` and ``logvar``.
+* Decoder: an MLP ``f(x, z)`` (Eq. 1). The query ``x`` enters through Fourier features
+  ``[x, sin(2^l pi x), cos(2^l pi x)]_{l<L}`` (sharp corners need high frequencies); the latent
+  ``z`` conditions **every** hidden layer by FiLM, ``h <- act(W h * (1 + g_l(z)) + b_l(z))``
+  (a naive decoder that sees z only at its input underfits, see issue 4). The activation is
+  ``Softplus(beta=100)`` by default (a smooth ReLU: the eikonal term of Eq. 3-4 needs second
+  derivatives; this is the IGR/DeepSDF choice), or ``SiLU``.
+  The two outputs are the signed distance to the boundary ``d_c`` and the (truncated)
+  unsigned distance to the edge endpoints ``d_p`` (Eq. 2), both in normalized units.
+
+The model is built from a plain dict (``VAEConfig.to_dict()``) so :mod:`sewnb.checkpoints`
+can rebuild it from ``config.json``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+
+import torch
+from torch import nn
+
+from ..errors import ConfigError
+from .point_transformer import PointTransformerEncoder
+
+
+@dataclass
+class VAEConfig:
+    z_dim: int = 32
+    enc_channels: tuple = (32, 64, 128)
+    enc_k: int = 16
+    enc_stride: int = 4
+    enc_blocks: int = 1
+    dec_hidden: int = 128
+    dec_layers: int = 4
+    n_freq: int = 6
+    act: str = "softplus"      # "softplus" (beta=100) or "silu"
+    softplus_beta: float = 100.0
+
+    @classmethod
+    def from_dict(cls, d: dict | None) -> "VAEConfig":
+        d = dict(d or {})
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - names)
+        if unknown:
+            raise ConfigError(f"unknown VAE config keys {unknown}")
+        if "enc_channels" in d:
+            d["enc_channels"] = tuple(d["enc_channels"])
+        cfg = cls(**d)
+        if cfg.act not in ("softplus", "silu"):
+            raise ConfigError(f"VAE act must be 'softplus' or 'silu', got {cfg.act!r}")
+        return cfg
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["enc_channels"] = list(self.enc_channels)
+        return d
+
+
+def fourier_features(x: torch.Tensor, n_freq: int) -> torch.Tensor:
+    """``[x, sin(2^l pi x), cos(2^l pi x)]`` for l < n_freq: (..., 2) -> (..., 2 + 4 n_freq)."""
+    if n_freq <= 0:
+        return x
+    freqs = math.pi * 2.0 ** torch.arange(n_freq, dtype=x.dtype, device=x.device)
+    xf = (x.unsqueeze(-1) * freqs).flatten(-2)  # (..., 2*n_freq)
+    return torch.cat([x, torch.sin(xf), torch.cos(xf)], dim=-1)
+
+
+class FiLMDecoder(nn.Module):
+    """``f(x, z)``: Fourier features of x through an MLP whose every hidden layer is FiLM-modulated by z."""
+
+    def __init__(self, cfg: VAEConfig):
+        super().__init__()
+        H, L = cfg.dec_hidden, cfg.dec_layers
+        self.n_freq, self.H, self.L = cfg.n_freq, H, L
+        d_in = 2 + 4 * cfg.n_freq
+        self.layers = nn.ModuleList([nn.Linear(d_in, H)] + [nn.Linear(H, H) for _ in range(L - 1)])
+        self.film = nn.Sequential(nn.Linear(cfg.z_dim, H), nn.SiLU(), nn.Linear(H, 2 * H * L))
+        nn.init.normal_(self.film[-1].weight, std=1e-3)
+        nn.init.zeros_(self.film[-1].bias)
+        self.act = nn.Softplus(beta=cfg.softplus_beta) if cfg.act == "softplus" else nn.SiLU()
+        self.out = nn.Linear(H, 2)
+
+    def modulation(self, z: torch.Tensor) -> torch.Tensor:
+        """Per-panel FiLM parameters (B, L, 2, 1, H): computed once, reused for every query."""
+        return self.film(z).view(z.shape[0], self.L, 2, 1, self.H)
+
+    def forward(self, x: torch.Tensor, z: torch.Tensor | None = None, mod: torch.Tensor | None = None) -> torch.Tensor:
+        """x (B, N, 2), z (B, D) -> (B, N, 2) = [d_c, d_p]."""
+        if mod is None:
+            mod = self.modulation(z)
+        h = fourier_features(x, self.n_freq)
+        for i, lin in enumerate(self.layers):
+            h = self.act(lin(h) * (1.0 + mod[:, i, 0]) + mod[:, i, 1])
+        return self.out(h)
+
+
+class PanelVAE(nn.Module):
+    """Boundary points (B, Nb, 2) -> mu, logvar (B, z_dim); decoder f(x, z) -> (B, N, 2)."""
+
+    def __init__(self, cfg: VAEConfig | dict | None = None):
+        super().__init__()
+        self.cfg = cfg if isinstance(cfg, VAEConfig) else VAEConfig.from_dict(cfg)
+        c = self.cfg
+        self.encoder = PointTransformerEncoder(2 * c.z_dim, channels=tuple(c.enc_channels), k=c.enc_k,
+                                               stride=c.enc_stride, blocks_per_stage=c.enc_blocks, dim=2)
+        self.decoder = FiLMDecoder(c)
+
+    @property
+    def z_dim(self) -> int:
+        return self.cfg.z_dim
+
+    def encode(self, boundary: torch.Tensor):
+        h = self.encoder(boundary)
+        mu, logvar = h.chunk(2, dim=-1)
+        return mu, logvar.clamp(-12.0, 6.0)
+
+    @staticmethod
+    def reparameterize(mu, logvar):
+        return mu + torch.randn_like(mu) * torch.exp(0.5 * logvar)
+
+    def decode(self, x: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        return self.decoder(x, z)
+
+    def forward(self, boundary, x, x_grad=None, sample: bool = True):
+        """Encode, sample z (training) or take mu, decode ``x``. ``x_grad`` (B, M, 2), if given,
+        is decoded too (second output; the caller sets ``requires_grad`` for eikonal terms),
+        so one forward call serves the whole loss (DDP-safe).
+        Returns ``(pred (B,N,2), pred_grad or None, mu, logvar)``."""
+        mu, logvar = self.encode(boundary)
+        z = self.reparameterize(mu, logvar) if sample and self.training else mu
+        mod = self.decoder.modulation(z)
+        pred_grad = None if x_grad is None else self.decoder(x_grad, mod=mod)
+        return self.decoder(x, mod=mod), pred_grad, mu, logvar
+
+    def field_fn(self, z: torch.Tensor):
+        """Callable ``x (B, N, 2) -> (B, N, 2)`` for fixed latents ``z`` (B, D): plugs into
+        :func:`sewnb.meshing.extract_meshes`. Differentiable in x (and in z)."""
+        mod = self.decoder.modulation(z)
+
+        def fn(x: torch.Tensor) -> torch.Tensor:
+            return self.decoder(x, mod=mod)
+
+        return fn
+
+
+def kl_divergence(mu: torch.Tensor, logvar: torch.Tensor) -> torch.Tensor:
+    """KL(N(mu, sigma^2) || N(0, I)) summed over latent dims, averaged over the batch."""
+    return (-0.5 * (1 + logvar - mu ** 2 - logvar.exp()).sum(-1)).mean()
+
+
+def build_vae(config: dict) -> PanelVAE:
+    """``build`` for :func:`sewnb.checkpoints.load`: the ``model`` section of a training config."""
+    return PanelVAE(VAEConfig.from_dict(config.get("model", config)))
