@@ -14,6 +14,7 @@ Fields, in normalized units, for a query point x:
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -73,35 +74,83 @@ def _chunks(n_points: int, n_segments: int):
         yield slice(i, min(n_points, i + step))
 
 
-def polyline_distance(points, boundary, closed: bool = True) -> np.ndarray:
-    """Unsigned distance of points (N,2) to a polyline (M,2) (closed loop by default), chunked."""
-    p = np.asarray(points, dtype=np.float64)
-    a, b = _closed_segments(boundary)
-    if not closed:
-        a, b = a[:-1], b[:-1]
+def _brute_closest(p, a, b):
+    """Index of the closest segment [a_j, b_j] and the distance, for each point (chunked)."""
     ab = b - a
     ab2 = np.maximum((ab ** 2).sum(1), 1e-300)
-    out = np.empty(len(p))
+    idx, dist = np.empty(len(p), np.int64), np.empty(len(p))
     for sl in _chunks(len(p), len(a)):
         ap = p[sl, None, :] - a[None]                              # (n, M, 2)
         t = np.clip((ap * ab[None]).sum(-1) / ab2[None], 0.0, 1.0)
         d2 = ((ap - t[..., None] * ab[None]) ** 2).sum(-1)
-        out[sl] = np.sqrt(d2.min(1))
-    return out
+        idx[sl] = d2.argmin(1)
+        dist[sl] = np.sqrt(d2[np.arange(len(d2)), idx[sl]])
+    return idx, dist
+
+
+def _seg_dist(p, a, b):
+    ab = b - a
+    t = np.clip(((p - a) * ab).sum(-1) / np.maximum((ab ** 2).sum(-1), 1e-300), 0.0, 1.0)
+    return np.linalg.norm(p - a - t[..., None] * ab, axis=-1)
+
+
+def densify(poly, step: float, closed: bool = True) -> np.ndarray:
+    """The same polyline with extra points so no segment is longer than ``step`` (vertices kept)."""
+    a = np.asarray(poly, dtype=np.float64)
+    b = np.roll(a, -1, 0) if closed else a[1:]
+    a0 = a if closed else a[:-1]
+    m = np.maximum(1, np.ceil(np.linalg.norm(b - a0, axis=1) / step).astype(int))
+    seg = np.repeat(np.arange(len(a0)), m)
+    t = (np.arange(m.sum()) - np.repeat(np.cumsum(m) - m, m)) / np.repeat(m, m)
+    out = a0[seg] + t[:, None] * (b - a0)[seg]
+    return out if closed else np.vstack([out, a[-1:]])
+
+
+def closest_segments(points, boundary, closed: bool = True):
+    """Exact closest segment of a polyline for every point: ``(dist (N,), a (N,2), b (N,2))``.
+
+    The polyline is densified (step h) and put in a KD-tree. With r the distance to the nearest
+    sample, the closest curve point lies on a piece with an end within ``r + h/2``, so the pieces
+    next to the samples in that ball are the only candidates: the result is exact.
+    """
+    from scipy.spatial import cKDTree
+
+    p = np.asarray(points, dtype=np.float64)
+    poly = np.asarray(boundary, dtype=np.float64)
+    closed_poly = np.vstack([poly, poly[:1]]) if closed else poly
+    step = max(np.linalg.norm(np.diff(closed_poly, axis=0), axis=1).sum() / 128.0, 1e-12)
+    dense = densify(poly, step, closed)
+    A = dense if closed else dense[:-1]
+    Bp = np.roll(dense, -1, 0) if closed else dense[1:]
+    tree = cKDTree(dense)
+    r0, _ = tree.query(p)
+    balls = tree.query_ball_point(p, r0 + 0.5 * step * (1 + 1e-9) + 1e-12)
+    lens = np.fromiter((len(b) for b in balls), np.int64, len(p))
+    flat = np.fromiter(itertools.chain.from_iterable(balls), np.int64, int(lens.sum()))
+    owner = np.repeat(np.arange(len(p)), lens)
+    cand = np.concatenate([flat, flat - 1])
+    owner = np.concatenate([owner, owner])
+    if closed:
+        cand %= len(A)
+    else:
+        cand = np.clip(cand, 0, len(A) - 1)
+    d = _seg_dist(p[owner], A[cand], Bp[cand])
+    order = np.lexsort((d, owner))
+    first = order[np.searchsorted(owner[order], np.arange(len(p)))]
+    best = cand[first]
+    return d[first], A[best], Bp[best]
+
+
+def polyline_distance(points, boundary, closed: bool = True) -> np.ndarray:
+    """Unsigned distance of points (N,2) to a polyline (M,2) (closed loop by default), exact."""
+    return closest_segments(points, boundary, closed)[0]
 
 
 def inside(points, boundary) -> np.ndarray:
-    """Even-odd point-in-polygon test (vectorised crossing number), (N,) bool."""
-    p = np.asarray(points, dtype=np.float64)
-    a, b = _closed_segments(boundary)
-    out = np.empty(len(p), dtype=bool)
-    for sl in _chunks(len(p), len(a)):
-        px, py = p[sl, 0:1], p[sl, 1:2]
-        straddle = (a[None, :, 1] > py) != (b[None, :, 1] > py)
-        dy = np.where(b[:, 1] == a[:, 1], 1.0, b[:, 1] - a[:, 1])
-        xcross = a[None, :, 0] + (py - a[None, :, 1]) * (b[None, :, 0] - a[None, :, 0]) / dy[None]
-        out[sl] = (straddle & (px < xcross)).sum(1) % 2 == 1
-    return out
+    """Point-in-polygon test of points (N,2) against the closed loop (matplotlib's C++ Path)."""
+    from matplotlib.path import Path as MplPath
+
+    return MplPath(np.asarray(boundary, dtype=np.float64)).contains_points(np.asarray(points, dtype=np.float64))
 
 
 def sdf(points, boundary) -> np.ndarray:
@@ -240,24 +289,16 @@ class ExactField:
     def _one(x, poly, ends):
         import torch
 
-        a = torch.as_tensor(poly, dtype=x.dtype)
-        b = torch.roll(a, -1, 0)
+        xd = x.detach().double().numpy()
+        _, a, b = closest_segments(xd, poly)
+        a, b = torch.as_tensor(a, dtype=x.dtype), torch.as_tensor(b, dtype=x.dtype)
+        sign = torch.as_tensor(np.where(inside(xd, poly), -1.0, 1.0), dtype=x.dtype)
         ab = b - a
-        ab2 = (ab ** 2).sum(1).clamp_min(1e-300)
-        xd = x.detach()
-        idx = torch.empty(len(x), dtype=torch.long)
-        with torch.no_grad():
-            for sl in _chunks(len(x), len(a)):
-                ap = xd[sl, None, :] - a[None]
-                t = ((ap * ab[None]).sum(-1) / ab2[None]).clamp(0, 1)
-                idx[sl] = ((ap - t[..., None] * ab[None]) ** 2).sum(-1).argmin(1)
-            sign = torch.as_tensor(np.where(inside(xd.numpy(), poly), -1.0, 1.0), dtype=x.dtype)
-        sa, sab = a[idx], ab[idx]
-        t = (((x - sa) * sab).sum(-1) / ab2[idx]).clamp(0, 1)
-        dc = ((x - sa - t[:, None] * sab) ** 2).sum(-1).clamp_min(1e-24).sqrt() * sign
+        t = (((x - a) * ab).sum(-1) / (ab ** 2).sum(-1).clamp_min(1e-30)).clamp(0, 1)
+        dc = ((x - a - t[:, None] * ab) ** 2).sum(-1).clamp_min(1e-24).sqrt() * sign
         o = torch.as_tensor(ends, dtype=x.dtype)
         with torch.no_grad():
-            j = ((xd[:, None, :] - o[None]) ** 2).sum(-1).argmin(1)
+            j = ((x.detach()[:, None, :] - o[None]) ** 2).sum(-1).argmin(1)
         dp = ((x - o[j]) ** 2).sum(-1).clamp_min(1e-24).sqrt()
         return torch.stack([dc, dp], -1)
 

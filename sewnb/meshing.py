@@ -1,0 +1,404 @@
+"""From implicit fields to panel meshes and edges (paper §3.1 "Inference", Eq. 5–7).
+
+1. A square grid mesh over [-1,1]^2 (two triangles per cell). Faces whose vertices all have
+   ``d_c > 0`` are dropped; positive vertices of the remaining (crossing) faces are projected onto
+   the zero level, ``v <- v - d_c(v) ∇d_c(v) / |∇d_c(v)|^2`` (Eq. 5 with the gradient
+   normalised, which is the same step for an exact SDF), iterated ``n_project`` times.
+2. The boundary loop is the chain of unpaired mesh edges, traced in order (CCW). The largest
+   connected piece is kept; dropped pieces and extra loops (holes) are counted in ``info``.
+3. Endpoints: ``d_p`` on the same grid, keep ``d_p < eps``, descend ``Δx* = argmin d_p(x+Δx)``
+   (Eq. 6) with the step ``x <- x - d_p ∇d_p / |∇d_p|^2``, cluster with DBSCAN, take cluster
+   centres, snap each to the closest point of the loop -> the loop splits into edges.
+4. Eq. 7, differentiable vertices: ``v = v0 - n0 (d_c(v0; z) - d_c(v0; z).detach())`` gives
+   ``∂v/∂z = -n0 ∂d_c/∂z`` (MeshSDF's surrogate, no custom autograd function).
+
+All field evaluations are batched over panels: ``field_fn(x (B,N,2)) -> (B,N,2)``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from .fields import polyline_distance
+
+DEFAULT_RESOLUTION = 128
+
+
+@dataclass
+class PanelMesh:
+    """A meshed panel in normalized units (see module docstring)."""
+
+    vertices: np.ndarray     # (V,2)
+    faces: np.ndarray        # (F,3) CCW
+    loop: np.ndarray         # (L,) boundary vertex indices, CCW
+    endpoints: np.ndarray    # (K,2) = vertices[loop[endpoint_pos]]
+    endpoint_pos: np.ndarray  # (K,) positions into ``loop``, increasing
+    info: dict = field(default_factory=dict)
+
+    @property
+    def n_edges(self) -> int:
+        return len(self.endpoint_pos)
+
+    @property
+    def edge_ranges(self) -> np.ndarray:
+        """(K,2) loop positions [start, end] of each edge; ``end < start`` means it wraps."""
+        p = self.endpoint_pos
+        return np.stack([p, np.roll(p, -1)], 1) if len(p) else np.zeros((0, 2), int)
+
+    def boundary(self) -> np.ndarray:
+        return self.vertices[self.loop]
+
+    def edge_polyline(self, k: int) -> np.ndarray:
+        """Points of edge k along the loop, both endpoints included."""
+        s, e = self.edge_ranges[k]
+        n = len(self.loop)
+        idx = np.arange(s, (e if e > s else e + n) + 1) % n
+        return self.vertices[self.loop[idx]]
+
+    def area(self) -> float:
+        b = self.boundary()
+        return 0.5 * float(np.sum(b[:, 0] * np.roll(b[:, 1], -1) - np.roll(b[:, 0], -1) * b[:, 1]))
+
+
+# ----------------------------------------------------------------------------- grid
+@lru_cache(maxsize=8)
+def grid_mesh(resolution: int = DEFAULT_RESOLUTION):
+    """Vertices (R*R,2) on [-1,1]^2 (index iy*R + ix) and CCW faces (2(R-1)^2, 3)."""
+    r = int(resolution)
+    xs = np.linspace(-1.0, 1.0, r)
+    X, Y = np.meshgrid(xs, xs)
+    verts = np.stack([X.ravel(), Y.ravel()], 1)
+    iy, ix = np.meshgrid(np.arange(r - 1), np.arange(r - 1), indexing="ij")
+    a = (iy * r + ix).ravel()
+    b, c, d = a + 1, a + r + 1, a + r
+    faces = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    verts.setflags(write=False)
+    faces.setflags(write=False)
+    return verts, faces
+
+
+def _eval_with_grad(field_fn, x_list, dtype):
+    """One batched forward pass at ragged point sets; returns per panel (values (n,2), grads (n,2,2))."""
+    import torch
+
+    n = max(1, max(len(x) for x in x_list))
+    X = np.zeros((len(x_list), n, 2))
+    for i, x in enumerate(x_list):
+        X[i, : len(x)] = x
+    with torch.enable_grad():
+        xt = torch.tensor(X, dtype=dtype, requires_grad=True)
+        out = field_fn(xt)
+        gc, = torch.autograd.grad(out[..., 0].sum(), xt, retain_graph=True)
+        gp, = torch.autograd.grad(out[..., 1].sum(), xt)
+    out, gc, gp = (t.detach().double().numpy() for t in (out, gc, gp))
+    return [(out[i, : len(x)], gc[i, : len(x)], gp[i, : len(x)]) for i, x in enumerate(x_list)]
+
+
+def _newton_step(x, d, g):
+    """``x - d g / |g|^2``: the exact step onto the zero level of a distance field."""
+    g2 = np.maximum((g ** 2).sum(-1, keepdims=True), 1e-12)
+    return x - d[:, None] * g / g2
+
+
+# ----------------------------------------------------------------------------- topology
+def _largest_component(faces: np.ndarray) -> tuple[np.ndarray, int]:
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    nv = int(faces.max()) + 1
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    g = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(nv, nv))
+    n, lab = connected_components(g, directed=False)
+    flab = lab[faces[:, 0]]
+    if n == 1:
+        return faces, 0
+    counts = np.bincount(flab)
+    keep = int(np.argmax(counts))
+    return faces[flab == keep], int((counts > 0).sum() - 1)
+
+
+def weld(verts: np.ndarray, faces: np.ndarray, tol: float):
+    """Merge vertices closer than ``tol`` (projection sends several to one corner), drop
+    degenerate faces and unused vertices. Returns (vertices, faces)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    used = np.unique(faces)
+    pairs = cKDTree(verts[used]).query_pairs(tol, output_type="ndarray")
+    n = len(used)
+    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, rep = connected_components(g, directed=False)
+    remap = np.full(len(verts), -1, np.int64)
+    remap[used] = rep
+    f = remap[faces]
+    f = f[(f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0])]
+    cnt = np.bincount(rep)
+    out = np.zeros((rep.max() + 1, 2))
+    np.add.at(out, rep, verts[used])
+    out /= cnt[:, None]
+    keep, inv = np.unique(f, return_inverse=True)
+    return out[keep], inv.reshape(-1, 3).astype(np.int64)
+
+
+def boundary_loops(faces: np.ndarray) -> list[np.ndarray]:
+    """Closed chains of unpaired (directed) mesh edges, each as vertex indices in loop order."""
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    key = np.sort(e, 1)
+    _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    bnd = e[cnt[inv.ravel()] == 1]
+    nxt: dict[int, list[int]] = {}
+    for s, t in bnd:
+        nxt.setdefault(int(s), []).append(int(t))
+    loops = []
+    while nxt:
+        start = next(iter(nxt))
+        loop, v = [start], start
+        while True:
+            outs = nxt.get(v)
+            if not outs:
+                break
+            w = outs.pop()
+            if not outs:
+                del nxt[v]
+            if w == start:
+                break
+            loop.append(w)
+            v = w
+        loops.append(np.array(loop, dtype=np.int64))
+    return loops
+
+
+def _loop_area(p: np.ndarray) -> float:
+    return 0.5 * float(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]))
+
+
+def _cluster_centres(points: np.ndarray, cluster_eps: float, min_samples: int) -> np.ndarray:
+    from sklearn.cluster import DBSCAN
+
+    if len(points) == 0:
+        return np.zeros((0, 2))
+    lab = DBSCAN(eps=cluster_eps, min_samples=min_samples).fit_predict(points)
+    ids = np.unique(lab[lab >= 0])
+    return np.array([points[lab == i].mean(0) for i in ids]).reshape(-1, 2)
+
+
+def snap_to_loop(vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, centres: np.ndarray, reach: float):
+    """Snap each endpoint centre onto the boundary loop; each endpoint becomes a loop vertex.
+
+    For each centre the closest point of the loop polyline is found. A centre outside the mesh
+    within ``4 reach`` (a sharp tip the grid cut off) is inserted as a new vertex with a new
+    triangle on that boundary edge, or moves the loop vertex it is closest to; otherwise the
+    nearer vertex of the closest segment moves onto the centre (within ``reach``) or onto the
+    closest point. Paper: "each detected endpoint is
+    matched to the closest point on the boundary loop".
+    Returns ``(vertices, faces, loop, endpoint_pos)`` with sorted unique loop positions.
+    """
+    from .fields import inside
+
+    vertices, faces, loop = vertices.copy(), faces, loop.copy()
+    new_faces, ids = [], []
+    for c in np.asarray(centres, float).reshape(-1, 2):
+        a = vertices[loop]
+        ab = np.roll(a, -1, 0) - a
+        t = np.clip(((c - a) * ab).sum(1) / np.maximum((ab ** 2).sum(1), 1e-300), 0, 1)
+        foot = a + t[:, None] * ab
+        d = np.linalg.norm(foot - c, axis=1)
+        j = int(d.argmin())
+        far = d[j] > 1e-9 * max(reach, 1e-12) and d[j] < 4 * reach and not inside(c[None], a)[0]
+        if far and 0.05 < t[j] < 0.95:
+            vi = len(vertices)
+            vertices = np.vstack([vertices, c])
+            ia, ib = loop[j], loop[(j + 1) % len(loop)]
+            new_faces.append((ib, ia, vi))
+            loop = np.insert(loop, j + 1, vi)
+            ids.append(vi)
+            continue
+        vi = loop[j] if t[j] < 0.5 else loop[(j + 1) % len(loop)]
+        vertices[vi] = c if (d[j] < reach or far) else foot[j]
+        ids.append(vi)
+    if new_faces:
+        faces = np.vstack([faces, np.array(new_faces, dtype=np.int64)])
+    where = {int(v): i for i, v in enumerate(loop)}
+    pos = np.unique(np.array([where[int(v)] for v in ids], dtype=np.int64))
+    return vertices, faces, loop, pos
+
+
+# ----------------------------------------------------------------------------- extraction
+def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTION, eps: float = 0.03,
+                   n_project: int = 2, n_descent: int = 3, cluster_eps: float | None = None,
+                   min_samples: int = 1, converge_tol: float | None = None, dtype=None) -> list[PanelMesh]:
+    """Mesh ``batch_size`` panels of a batched field (§3.1 Inference); one forward pass per iteration.
+
+    ``eps``: keep grid points with ``d_p < eps`` as endpoint candidates (must exceed half a
+    cell diagonal and be below the smallest endpoint separation); ``cluster_eps``: DBSCAN radius
+    (default a quarter of a cell); ``converge_tol``: drop candidates whose ``d_p`` is still above
+    it after descent (default ``eps / 4``).
+    """
+    import torch
+
+    dtype = dtype or torch.float32
+    V, Fc = grid_mesh(resolution)
+    h = 2.0 / (resolution - 1)
+    cluster_eps = h / 4 if cluster_eps is None else cluster_eps
+    converge_tol = eps / 4 if converge_tol is None else converge_tol
+    B = int(batch_size)
+
+    res0 = _eval_with_grad(field_fn, [V] * B, dtype)
+    state = []
+    for b in range(B):
+        val, gc, gp = res0[b]
+        dc = val[:, 0]
+        keep = (dc[Fc] <= 0).any(1)
+        faces = Fc[keep]
+        verts = V.copy()
+        proj = np.unique(faces.ravel()) if len(faces) else np.zeros(0, int)
+        proj = proj[dc[proj] > 0]
+        verts[proj] = _newton_step(V[proj], dc[proj], gc[proj])
+        cand = np.flatnonzero(val[:, 1] < eps)
+        pts = _newton_step(V[cand], val[cand, 1], gp[cand])
+        state.append(dict(faces=faces, verts=verts, proj=proj, pts=pts, dp=val[cand, 1], n_cand=len(cand), h=h))
+
+    for it in range(1, max(n_project, n_descent)):
+        do_p, do_e = it < n_project, it < n_descent
+        qs = [np.concatenate([s["verts"][s["proj"]] if do_p else np.zeros((0, 2)),
+                              s["pts"] if do_e else np.zeros((0, 2))]) for s in state]
+        res = _eval_with_grad(field_fn, qs, dtype)
+        for s, (val, gc, gp) in zip(state, res):
+            m = len(s["proj"]) if do_p else 0
+            if do_p:
+                s["verts"][s["proj"]] = _newton_step(s["verts"][s["proj"]], val[:m, 0], gc[:m])
+            if do_e:
+                s["dp"] = val[m:, 1]  # d_p before this last step: a conservative convergence test
+                s["pts"] = _newton_step(s["pts"], val[m:, 1], gp[m:])
+    return [_finish(s, cluster_eps, min_samples, converge_tol) for s in state]
+
+
+def _finish(s, cluster_eps, min_samples, converge_tol) -> PanelMesh:
+    info = dict(n_candidates=s["n_cand"], n_loops=0, n_dropped_components=0, empty=False)
+    faces = s["faces"]
+    if len(faces) == 0:
+        info["empty"] = True
+        z2, zi = np.zeros((0, 2)), np.zeros(0, np.int64)
+        return PanelMesh(z2, np.zeros((0, 3), np.int64), zi, z2, zi, info)
+    faces, info["n_dropped_components"] = _largest_component(faces)
+    verts, faces = weld(s["verts"], faces, s["h"] * 1e-2)
+    loops = boundary_loops(faces)
+    areas = [abs(_loop_area(verts[lp])) for lp in loops]
+    loop = loops[int(np.argmax(areas))]
+    info["n_loops"] = len(loops)
+    ok = s["dp"] < converge_tol
+    centres = _cluster_centres(s["pts"][ok], cluster_eps, min_samples)
+    info["n_clusters"] = len(centres)
+    verts, faces, loop, pos = snap_to_loop(verts, faces, loop, centres, reach=s["h"])
+    return PanelMesh(verts, faces, loop, verts[loop[pos]].copy(), pos, info)
+
+
+# ----------------------------------------------------------------------------- back to a Panel
+def _split_at_least(pos: np.ndarray, n_loop: int, k_min: int) -> np.ndarray:
+    """Add loop positions in the middle of the longest gaps until there are ``k_min``."""
+    pos = np.array(sorted(set(int(p) for p in pos)) or [0])
+    while len(pos) < min(k_min, n_loop):
+        gaps = (np.roll(pos, -1) - pos) % n_loop
+        gaps[gaps == 0] = n_loop
+        i = int(np.argmax(gaps))
+        pos = np.sort(np.append(pos, (pos[i] + gaps[i] // 2) % n_loop))
+    return pos
+
+
+def mesh_to_panel(mesh: PanelMesh, frame, name: str, fit: bool = True, ccw: bool = True,
+                  tol_cm: float = 0.3, rel_tol: float = 0.01, translation=None, rotation=None, label=None):
+    """A :class:`sewnb.pattern.Panel` in cm from a mesh (frame from :func:`sewnb.fields.normalize_panel`).
+
+    ``fit=True``: one edge per detected edge, fitted to line/circle/quadratic/cubic with
+    GarmentCode's relative params (:func:`sewnb.edge_fit.fit_edge`). ``fit=False``: every loop
+    vertex becomes a panel vertex joined by lines (a polyline panel; edge labels ``"seg<k>"``
+    name the detected edge). ``ccw=False`` writes the loop clockwise (GarmentCode back panels).
+    The loop starts at the endpoint nearest the frame's origin (GarmentCode puts vertex 0 there).
+    Fewer than 3 detected endpoints are completed by splitting the longest edges.
+    """
+    from .edge_fit import fit_edge
+    from .errors import PatternError
+    from .pattern import Edge, Panel
+
+    if mesh.info.get("empty") or len(mesh.loop) < 3:
+        raise PatternError("the field has no interior (empty mesh)", panel=name)
+    n = len(mesh.loop)
+    pos = _split_at_least(mesh.endpoint_pos, n, 3)
+    pts = np.asarray(frame.to_cm(mesh.vertices[mesh.loop]))
+    if not ccw:
+        pts = pts[::-1]
+        pos = np.sort((n - 1 - pos) % n)
+    first = int(np.argmin((pts[pos] ** 2).sum(1)))
+    pos = np.roll(pos, -first)
+    K = len(pos)
+    kw = dict(translation=np.zeros(3) if translation is None else translation,
+              rotation=np.zeros(3) if rotation is None else rotation, label=label)
+    if not fit:
+        order = np.concatenate([np.arange(pos[0], pos[0] + n) % n])
+        seg_of = np.searchsorted(np.sort(pos), order, side="right") - 1
+        edges = [Edge(i, (i + 1) % n, "line", (), f"seg{int(seg_of[i]) % K}") for i in range(n)]
+        return Panel(name, pts[order], edges, **kw)
+    edges = []
+    for k in range(K):
+        s, e = int(pos[k]), int(pos[(k + 1) % K])
+        idx = np.arange(s, (e if e > s else e + n) + 1) % n
+        f = fit_edge(pts[idx], tol=tol_cm, rel_tol=rel_tol)
+        edges.append(Edge(k, (k + 1) % K, f.kind, f.params))
+    return Panel(name, pts[pos], edges, **kw)
+
+
+# ----------------------------------------------------------------------------- Eq. 7
+def _dc_and_normal(field_fn_z, z, v0):
+    import torch
+
+    x = v0.detach().requires_grad_(True)
+    with torch.enable_grad():
+        dc = field_fn_z(x, z.detach())[..., 0]
+        g, = torch.autograd.grad(dc.sum(), x)
+    return g / g.norm(dim=-1, keepdim=True).clamp_min(1e-12)
+
+
+def differentiable_vertices(field_fn_z, z, v0):
+    """Eq. 7: ``v = v0 - n0 (d_c(v0; z) - d_c(v0; z).detach())``, so ``∂v/∂z = -n0 ∂d_c/∂z``.
+
+    ``field_fn_z(x (B,N,2), z (B,D)) -> (B,N,2)``; ``v0`` (B,N,2) mesh vertices (treated as
+    constants); returns v with the value of v0 and the iso-surface gradient w.r.t. z.
+    """
+    import torch
+
+    v0 = torch.as_tensor(v0, dtype=z.dtype).detach()
+    n0 = _dc_and_normal(field_fn_z, z, v0)
+    dc = field_fn_z(v0, z)[..., 0]
+    return v0 - n0 * (dc - dc.detach()).unsqueeze(-1)
+
+
+def fit_latent_to_contour(decoder, target_points, z0, steps: int = 200, lam: float = 1e-3, lr: float = 0.02,
+                          progress: bool = False):
+    """Latent recovery (paper §4.3): ``z* = argmin_z Σ_{x∈C} d_c(x, z)^2 + λ ||z||`` with Adam.
+
+    ``decoder(x (B,N,2), z (B,D)) -> (B,N,2)``; ``target_points`` (B,N,2) normalized contour
+    points; returns ``(z*, losses)`` where losses is the per-step objective (mean over points).
+    """
+    import torch
+    from tqdm.auto import trange
+
+    x = torch.as_tensor(target_points, dtype=z0.dtype)
+    z = z0.detach().clone().requires_grad_(True)
+    opt = torch.optim.Adam([z], lr=lr)
+    losses = []
+    for _ in trange(steps, desc="fit z", disable=not progress):
+        opt.zero_grad()
+        dc = decoder(x, z)[..., 0]
+        loss = (dc ** 2).mean(1).sum() + lam * z.norm(dim=-1).sum()
+        loss.backward()
+        opt.step()
+        losses.append(float(loss))
+    return z.detach(), np.array(losses)
+
+
+def loop_error(mesh: PanelMesh, polygon: np.ndarray) -> float:
+    """Max distance (normalized units) of the meshed loop vertices to a reference closed polyline."""
+    return float(polyline_distance(mesh.boundary(), polygon).max()) if len(mesh.loop) else float("inf")
