@@ -200,7 +200,7 @@ class _Reader:
             raw = []
         for k, st in enumerate(raw):
             s = self.stitch(k, st)
-            if s is not None and not {s.a[0], s.b[0]} & broken:
+            if s is not None:
                 stitches.append(s)
         meta = {k: d[k] for k in ("parameters", "parameter_order", "properties") if k in d}
         extra = {k: v for k, v in d.items() if k not in TOP_KEYS}
@@ -216,6 +216,8 @@ class _Reader:
             meta["panel_extra"] = panel_extra
         if self.file:
             meta["source"] = self.file
+        if broken:  # only seen by validate_file: load_pattern raises on these
+            meta["unloaded_panels"] = sorted(broken)
         return Pattern(name, panels, stitches, meta)
 
 

@@ -117,10 +117,13 @@ def panel_geometry_problems(panel, file=None) -> list[Problem]:
 def stitch_problems(pattern, file=None) -> list[Problem]:
     out = []
     uses = Counter()
+    unloaded = set(pattern.meta.get("unloaded_panels", ()))  # already reported by the reader
     for k, st in enumerate(pattern.stitches):
         for side in st.sides:
             name, ei = side
             panel = pattern.panels.get(name)
+            if name in unloaded:
+                continue
             if panel is None:
                 out.append(Problem("missing_stitch_panel", f"stitch {k} names panel {name!r}, which does not exist",
                                    file, name, ei))

@@ -1,0 +1,72 @@
+"""``python -m sewnb validate PATH...``: check GarmentCode spec files or GCD-layout folders.
+
+Folders are searched recursively: every ``*_specification.json`` is checked, and any other
+``*.json`` that parses as a spec (has a top-level ``pattern``). Prints each problem, then a
+summary (files read, valid, problems by kind); exit code 0 when every file is valid, else 1.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from collections import Counter
+from pathlib import Path
+
+
+def register(sub):
+    from ..cli import add_json_option
+
+    p = sub.add_parser("validate", help="validate GarmentCode spec files / GCD folders")
+    p.add_argument("paths", nargs="+", metavar="PATH", help="spec JSON files or folders (searched recursively)")
+    p.add_argument("--max-print", type=int, default=50, help="print at most this many problems (default 50)")
+    add_json_option(p)
+    p.set_defaults(func=run)
+
+
+def _looks_like_spec(path: Path) -> bool:
+    try:
+        d = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return False
+    return isinstance(d, dict) and "pattern" in d
+
+
+def find_specs(paths) -> list[Path]:
+    """Spec files named by ``paths``: files as given, folders searched recursively."""
+    from ..errors import ConfigError
+
+    out = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            named = sorted(p.rglob("*_specification.json"))
+            other = [f for f in sorted(p.rglob("*.json")) if f not in set(named) and _looks_like_spec(f)]
+            out += sorted(named + other)
+        elif p.exists():
+            out.append(p)
+        else:
+            raise ConfigError("no such file or folder", file=p)
+    return out
+
+
+def run(args) -> int:
+    from tqdm import tqdm
+
+    from ..pattern.validate import validate_file
+    from ..report import emit
+
+    files = find_specs(args.paths)
+    kinds, invalid, shown = Counter(), 0, 0
+    for f in tqdm(files, desc="validate", unit="file", disable=len(files) < 20, file=sys.stderr):
+        problems = validate_file(f)
+        invalid += bool(problems)
+        for pr in problems:
+            kinds[pr.kind] += 1
+            if shown < args.max_print:
+                print(f"{pr.kind}: {pr}")
+                shown += 1
+    if shown < sum(kinds.values()):
+        print(f"... {sum(kinds.values()) - shown} more problem(s) not printed")
+    rows = [{"item": "files_read", "count": len(files)}, {"item": "valid", "count": len(files) - invalid},
+            {"item": "invalid", "count": invalid}]
+    rows += [{"item": f"problem:{k}", "count": n} for k, n in sorted(kinds.items())]
+    emit(rows, title="sewnb validate", json_path=args.json, key="item")
+    return 0 if invalid == 0 else 1
