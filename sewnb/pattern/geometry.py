@@ -158,25 +158,33 @@ def curve_area_term(kind: str, params, s, e) -> np.ndarray:
     return (p[..., 0] * dp[..., 1] - p[..., 1] * dp[..., 0]) @ _GL_WT
 
 
-def curve_arclength_t(kind: str, params, s, e, fractions, n_table: int = 257) -> np.ndarray:
-    """Curve parameters at the given arc-length fractions ``(m,)`` in [0, 1].
+def arclength_points(kind: str, params, s, e, idx, fractions, n_table: int = 257) -> np.ndarray:
+    """Points at arc-length fractions on a batch of same-kind edges, ragged: point ``j`` lies
+    on edge ``idx[j]`` at fraction ``fractions[j]`` in [0, 1] → ``(N, 2)``.
 
-    Inverts the cumulative length of a dense polyline (Béziers); identity for lines/arcs.
-    Returns ``(..., m)``.
+    Lines and arcs are linear in their parameter; Béziers invert the cumulative length of a
+    dense ``n_table``-point polyline (all edges at once: each edge's normalised cumulative
+    length is offset by ``2 k`` so one ``np.interp`` serves the whole batch).
     """
+    s = np.asarray(s, dtype=float).reshape(-1, 2)
+    e = np.asarray(e, dtype=float).reshape(-1, 2)
+    idx = np.asarray(idx, dtype=np.int64).ravel()
     f = np.clip(np.asarray(fractions, dtype=float).ravel(), 0.0, 1.0)
-    batch = np.broadcast_shapes(np.shape(s)[:-1], np.shape(e)[:-1])
-    if kind in ("line", "circle"):
-        return np.broadcast_to(f, batch + f.shape).copy()
+    if kind == "line":
+        return s[idx] + f[:, None] * (e - s)[idx]
+    if kind == "circle":
+        c, r, th1, dth = arc_center(np.asarray(params, dtype=float).reshape(-1, 3), s, e)
+        ang = th1[idx] + f * dth[idx]
+        return c[idx] + r[idx, None] * np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+    ctrl = bezier_controls(kind, np.asarray(params, dtype=float).reshape(len(s), N_CONTROL[kind], 2), s, e)
     tt = np.linspace(0.0, 1.0, n_table)
-    pts = curve_points(kind, params, s, e, tt)
-    seg = np.linalg.norm(np.diff(pts, axis=-2), axis=-1)
-    cum = np.concatenate([np.zeros(seg.shape[:-1] + (1,)), np.cumsum(seg, axis=-1)], axis=-1)
-    total = cum[..., -1:]
-    cum = cum / np.where(total > 0, total, 1.0)
-    flat_cum = cum.reshape(-1, n_table)
-    out = np.stack([np.interp(f, c, tt) for c in flat_cum])
-    return out.reshape(batch + f.shape)
+    table = _bezier_eval(ctrl, tt)  # (k, n_table, 2)
+    cum = np.concatenate([np.zeros((len(s), 1)),
+                          np.cumsum(np.linalg.norm(np.diff(table, axis=1), axis=-1), axis=1)], axis=1)
+    total = cum[:, -1:]
+    cum = cum / np.where(total > 0, total, 1.0) + 2.0 * np.arange(len(s))[:, None]
+    t = np.interp(f + 2.0 * idx, cum.ravel(), np.tile(tt, len(s)))
+    return np.einsum("nk,nkd->nd", _bernstein(ctrl.shape[1] - 1, t), ctrl[idx])
 
 
 # ----------------------------------------------------------------------------------- placement

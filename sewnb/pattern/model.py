@@ -80,6 +80,18 @@ class Panel:
         return self.vertices[e.start], self.vertices[e.end]
 
     # ---------------------------------------------------------------- geometry
+    def edge_groups(self) -> list[tuple]:
+        """Edges batched by kind: ``[(kind, edge ids (k,), params, starts (k, 2), ends (k, 2))]``."""
+        out = []
+        for kind in G.KINDS:
+            ids = [i for i, e in enumerate(self.edges) if e.kind == kind]
+            if not ids:
+                continue
+            params = np.stack([self.edges[i].params_array() for i in ids])
+            out.append((kind, np.array(ids), params, self.vertices[[self.edges[i].start for i in ids]],
+                        self.vertices[[self.edges[i].end for i in ids]]))
+        return out
+
     def edge_points(self, i: int, t) -> np.ndarray:
         """Points at curve parameter ``t`` in [0, 1] of edge ``i`` → ``(len(t), 2)``."""
         s, e = self.edge_ends(i)
@@ -91,14 +103,39 @@ class Panel:
         return float(G.curve_length(self.edges[i].kind, self.edges[i].params_array(), s, e))
 
     def edge_lengths(self) -> np.ndarray:
-        return np.array([self.edge_length(i) for i in range(self.n_edges)])
+        """Arc lengths of all edges ``(n_edges,)`` (batched by kind)."""
+        out = np.zeros(self.n_edges)
+        for kind, ids, params, s, e in self.edge_groups():
+            out[ids] = G.curve_length(kind, params, s, e)
+        return out
+
+    def points_at(self, edge_index, fractions) -> np.ndarray:
+        """Points at arc-length ``fractions`` (N,) along edges ``edge_index`` (N,) → ``(N, 2)``."""
+        edge_index = np.asarray(edge_index, dtype=np.int64).ravel()
+        fractions = np.broadcast_to(np.asarray(fractions, dtype=float).ravel(), edge_index.shape)
+        out = np.empty((len(edge_index), 2))
+        for kind, ids, params, s, e in self.edge_groups():
+            local = np.full(self.n_edges, -1)
+            local[ids] = np.arange(len(ids))
+            m = local[edge_index] >= 0
+            if m.any():
+                out[m] = G.arclength_points(kind, params, s, e, local[edge_index[m]], fractions[m])
+        return out
 
     def edge_at_fractions(self, i: int, fractions) -> np.ndarray:
         """Points at arc-length fractions in [0, 1] of edge ``i``."""
-        s, e = self.edge_ends(i)
-        edge = self.edges[i]
-        t = G.curve_arclength_t(edge.kind, edge.params_array(), s, e, fractions)
-        return self.edge_points(i, t)
+        f = np.asarray(fractions, dtype=float).ravel()
+        return self.points_at(np.full(len(f), i), f)
+
+    def _per_edge_counts(self, n=None, spacing=None, split_lines=True) -> np.ndarray:
+        if n is not None:
+            counts = np.full(self.n_edges, max(int(n), 2))
+        else:
+            spacing = 1.0 if spacing is None else spacing
+            counts = np.maximum(2, np.ceil(self.edge_lengths() / spacing).astype(int) + 1)
+        if not split_lines:
+            counts[[e.kind == "line" for e in self.edges]] = 2
+        return counts
 
     def edge_sample(self, i: int, n: int | None = None, spacing: float | None = None) -> np.ndarray:
         """``n`` points uniform in arc length (or one per ``spacing`` cm), both endpoints included."""
@@ -107,13 +144,19 @@ class Panel:
             n = max(2, int(np.ceil(self.edge_length(i) / spacing)) + 1)
         return self.edge_at_fractions(i, np.linspace(0.0, 1.0, max(int(n), 2)))
 
-    def polygon(self, spacing: float = 1.0, n_per_edge: int | None = None) -> np.ndarray:
+    def polygon(self, spacing: float = 1.0, n_per_edge: int | None = None, *, split_lines: bool = True) -> np.ndarray:
         """Closed boundary loop ``(m, 2)`` in loop order, last point not repeated.
 
-        Each edge contributes ``n_per_edge - 1`` points, or about one per ``spacing`` cm.
+        Each edge contributes ``n_per_edge - 1`` points, or about one per ``spacing`` cm;
+        ``split_lines=False`` keeps straight edges as single segments (curves only are sampled).
         """
-        parts = [self.edge_sample(i, n=n_per_edge, spacing=spacing)[:-1] for i in range(self.n_edges)]
-        return np.concatenate(parts) if parts else np.zeros((0, 2))
+        if not self.edges:
+            return np.zeros((0, 2))
+        counts = self._per_edge_counts(n_per_edge, spacing, split_lines) - 1  # drop each edge's end point
+        idx = np.repeat(np.arange(self.n_edges), counts)
+        first = np.repeat(np.cumsum(counts) - counts, counts)
+        frac = (np.arange(len(idx)) - first) / counts[idx]
+        return self.points_at(idx, frac)
 
     def boundary_sample(self, n: int, rng=None) -> tuple[np.ndarray, np.ndarray]:
         """``n`` points uniform in arc length over the whole loop, in loop order.
@@ -129,18 +172,13 @@ class Panel:
         else:
             pos = np.sort(np.random.default_rng(rng).uniform(0.0, total, n))
         idx = np.clip(np.searchsorted(cum, pos, side="right") - 1, 0, self.n_edges - 1)
-        pts = np.empty((n, 2))
-        for i in np.unique(idx):
-            m = idx == i
-            frac = (pos[m] - cum[i]) / lengths[i] if lengths[i] > 0 else np.zeros(m.sum())
-            pts[m] = self.edge_at_fractions(int(i), frac)
-        return pts, idx
+        frac = (pos - cum[idx]) / np.where(lengths[idx] > 0, lengths[idx], 1.0)
+        return self.points_at(idx, frac), idx
 
     def signed_area(self) -> float:
         """Signed enclosed area (Green's theorem on the exact curves); > 0 for a CCW loop."""
-        return 0.5 * float(sum(
-            G.curve_area_term(e.kind, e.params_array(), self.vertices[e.start], self.vertices[e.end])
-            for e in self.edges))
+        return 0.5 * float(sum(np.sum(G.curve_area_term(kind, params, s, e))
+                               for kind, _, params, s, e in self.edge_groups()))
 
     def area(self) -> float:
         return abs(self.signed_area())
@@ -150,14 +188,14 @@ class Panel:
         return self.signed_area() > 0
 
     def bbox(self) -> tuple[float, float, float, float]:
-        p = self.polygon(spacing=0.5)
+        p = self.polygon(spacing=0.5, split_lines=False)
         return (float(p[:, 0].min()), float(p[:, 1].min()), float(p[:, 0].max()), float(p[:, 1].max()))
 
     def self_intersects(self, spacing: float = 0.5) -> bool:
         """True if the boundary crosses or touches itself (shapely ``LinearRing.is_simple``)."""
         from shapely.geometry import LinearRing
 
-        p = self.polygon(spacing=spacing)
+        p = self.polygon(spacing=spacing, split_lines=False)
         if len(p) < 3:
             return True
         return not LinearRing(p).is_simple
