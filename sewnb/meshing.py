@@ -309,7 +309,7 @@ def _split_at_least(pos: np.ndarray, n_loop: int, k_min: int) -> np.ndarray:
 
 
 def mesh_to_panel(mesh: PanelMesh, frame, name: str, fit: bool = True, ccw: bool = True,
-                  tol_cm: float = 0.3, rel_tol: float = 0.01, translation=None, rotation=None, label=None):
+                  tol_cm: float = 0.3, rel_tol: float = 0.005, translation=None, rotation=None, label=None):
     """A :class:`sewnb.pattern.Panel` in cm from a mesh (frame from :func:`sewnb.fields.normalize_panel`).
 
     ``fit=True``: one edge per detected edge, fitted to line/circle/quadratic/cubic with
