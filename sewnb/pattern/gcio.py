@@ -169,7 +169,11 @@ class _Reader:
         if not isinstance(pat, dict) or "panels" not in pat:
             self.add("missing_key", "'pattern' has no 'panels'")
             return None
-        props = d.get("properties") if isinstance(d.get("properties"), dict) else {}
+        for key, typ in (("properties", dict), ("parameters", dict), ("parameter_order", list)):
+            if key in d and not isinstance(d[key], typ):
+                self.add("bad_type", f"'{key}' must be a JSON {'object' if typ is dict else 'list'}")
+                return None
+        props = d.get("properties", {})
         units = props.get("units_in_meter", 100)
         if not isinstance(units, (int, float)) or not math.isfinite(units) or units <= 0:
             self.add("bad_number", f"properties.units_in_meter must be a positive number, got {units!r}")
@@ -182,10 +186,12 @@ class _Reader:
         if not isinstance(pat["panels"], dict):
             self.add("bad_type", "'pattern.panels' must be an object {name: panel}")
             return None
-        order = pat.get("panel_order")
-        names = list(pat["panels"])
-        if isinstance(order, list):
-            names = [n for n in order if n in pat["panels"]] + [n for n in names if n not in order]
+        order = pat.get("panel_order", [])
+        if not isinstance(order, list) or not all(isinstance(n, str) for n in order):
+            self.add("bad_type", "'pattern.panel_order' must be a list of panel names")
+            order = []
+        names = [n for n in order if n in pat["panels"]]
+        names += [n for n in pat["panels"] if n not in set(names)]
         panels, broken = {}, set()
         for pname in names:
             p = self.panel(pname, pat["panels"][pname], scale, coords == "absolute")
@@ -302,14 +308,14 @@ def pattern_to_dict(pattern: Pattern) -> dict:
         if st.right_wrong:
             s.append("right_wrong")
         stitches.append(s)
-    props = dict(meta.get("properties", {}))
+    props = dict(meta.get("properties") or {})
     props.update({"curvature_coords": "relative", "normalize_panel_translation": False,
                   "normalized_edge_loops": True, "units_in_meter": 100})
     out = {
         "pattern": {"panels": panels, "stitches": stitches, "panel_order": pattern.panel_order,
                     **meta.get("pattern_extra", {})},
-        "parameters": meta.get("parameters", {}),
-        "parameter_order": meta.get("parameter_order", []),
+        "parameters": meta.get("parameters") or {},
+        "parameter_order": meta.get("parameter_order") or [],
         "properties": props,
     }
     out.update(meta.get("extra", {}))

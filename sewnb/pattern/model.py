@@ -15,6 +15,8 @@ import numpy as np
 
 from . import geometry as G
 
+MAX_POINTS_PER_EDGE = 4096  # spacing-based sampling never exceeds this (absurd edges stay cheap)
+
 
 @dataclass
 class Edge:
@@ -132,7 +134,8 @@ class Panel:
             counts = np.full(self.n_edges, max(int(n), 2))
         else:
             spacing = 1.0 if spacing is None else spacing
-            counts = np.maximum(2, np.ceil(self.edge_lengths() / spacing).astype(int) + 1)
+            per_cm = np.nan_to_num(self.edge_lengths() / spacing, nan=0.0, posinf=0.0)
+            counts = np.clip(np.ceil(per_cm).astype(np.int64) + 1, 2, MAX_POINTS_PER_EDGE)
         if not split_lines:
             counts[[e.kind == "line" for e in self.edges]] = 2
         return counts
@@ -140,8 +143,8 @@ class Panel:
     def edge_sample(self, i: int, n: int | None = None, spacing: float | None = None) -> np.ndarray:
         """``n`` points uniform in arc length (or one per ``spacing`` cm), both endpoints included."""
         if n is None:
-            spacing = 1.0 if spacing is None else spacing
-            n = max(2, int(np.ceil(self.edge_length(i) / spacing)) + 1)
+            per_cm = np.nan_to_num(self.edge_length(i) / (1.0 if spacing is None else spacing), nan=0.0, posinf=0.0)
+            n = min(int(np.ceil(per_cm)) + 1, MAX_POINTS_PER_EDGE)
         return self.edge_at_fractions(i, np.linspace(0.0, 1.0, max(int(n), 2)))
 
     def polygon(self, spacing: float = 1.0, n_per_edge: int | None = None, *, split_lines: bool = True) -> np.ndarray:

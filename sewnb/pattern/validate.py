@@ -7,7 +7,7 @@ Structural kinds (the reader cannot build a panel past them, so :func:`load_patt
 a vertex twice).
 
 Geometric and stitch kinds (the pattern loads; :meth:`Pattern.validate` lists them):
-``zero_length_edge``, ``zero_area``, ``self_intersection``, ``missing_stitch_panel``,
+``zero_length_edge``, ``out_of_range`` (an edge or vertex beyond 100 m), ``zero_area``, ``self_intersection``, ``missing_stitch_panel``,
 ``missing_stitch_edge``, ``edge_in_two_stitches``.
 """
 from __future__ import annotations
@@ -22,6 +22,8 @@ from .geometry import KINDS
 
 ZERO_LENGTH_CM = 1e-6
 ZERO_AREA_CM2 = 1e-3
+MAX_EXTENT_CM = 1e4  # 100 m: no garment panel is larger
+MAX_ABS = 1e6  # any coordinate, angle or curvature parameter beyond this is a broken number
 
 
 @dataclass
@@ -65,6 +67,8 @@ def panel_structure_problems(panel, file=None) -> list[Problem]:
     for what, arr in (("vertices", panel.vertices), ("translation", panel.translation), ("rotation", panel.rotation)):
         if not np.all(np.isfinite(arr)):
             add("bad_number", f"{what} contain NaN or infinite values")
+        elif arr.size and np.abs(arr).max() > MAX_ABS:
+            add("bad_number", f"{what} contain implausibly large values (|x| > {MAX_ABS:g})")
     n = len(panel.vertices)
     if not panel.edges:
         add("open_loop", "panel has no edges")
@@ -84,6 +88,8 @@ def panel_structure_problems(panel, file=None) -> list[Problem]:
             add("bad_params", f"{e.kind} curvature has malformed params {e.params!r}", i)
         elif not np.all(np.isfinite(p)):
             add("bad_number", f"{e.kind} curvature params contain NaN or infinite values", i)
+        elif p.size and np.abs(p).max() > MAX_ABS:
+            add("bad_number", f"{e.kind} curvature params are implausibly large (|x| > {MAX_ABS:g})", i)
     for i, e in enumerate(panel.edges):
         nxt = panel.edges[(i + 1) % len(panel.edges)]
         if e.end != nxt.start:
@@ -106,6 +112,11 @@ def panel_geometry_problems(panel, file=None) -> list[Problem]:
             out.append(Problem("zero_length_edge", f"edge endpoints coincide ({s[0]:.4g}, {s[1]:.4g})", file, panel.name, i))
     if out:
         return out
+    lengths = panel.edge_lengths()
+    if not np.all(lengths < MAX_EXTENT_CM) or np.abs(panel.vertices).max() >= MAX_EXTENT_CM:
+        i = int(np.argmax(np.nan_to_num(lengths, nan=np.inf)))
+        return [Problem("out_of_range", f"panel is larger than {MAX_EXTENT_CM:g} cm (edge length "
+                        f"{lengths[i]:.4g} cm): wrong units or a broken curvature", file, panel.name, i)]
     area = panel.area()
     if area < ZERO_AREA_CM2:
         out.append(Problem("zero_area", f"panel encloses {area:.3g} cm² (zero area)", file, panel.name))
