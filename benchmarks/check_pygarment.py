@@ -19,6 +19,9 @@ Each spec is read by sewnb and written by ``save_pattern``; then pygarment's
   svgpathtools), against sewnb's ``curve_points`` at the same parameter (tol 1e-4 cm); this
   checks the sign conventions and the SVG arc radius scaling independently of sewnb.
 
+It also counts panels whose Euler angles read differently as Rx·Ry·Rz (``ambiguous_rotations``,
+informational: DESIGN.md §4 asks writers to avoid them).
+
 Exit code 0 when all agree. ``--json FILE`` writes the numbers.
 """
 from __future__ import annotations
@@ -97,13 +100,6 @@ def worker(folder: str) -> int:
 
 
 # ---------------------------------------------------------------------- sewnb side
-def spec_paths(paths: list[str]) -> list[Path]:
-    out = []
-    for p in map(Path, paths):
-        out += sorted(p.rglob("*.json")) if p.is_dir() else [p]
-    return [p for p in out if p.name != "pygarment_results.json"]
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("paths", nargs="*")
@@ -115,7 +111,9 @@ def main(argv=None) -> int:
         return worker(args.worker)
 
     import numpy as np
+    from scipy.spatial.transform import Rotation
 
+    from sewnb.commands.validate import find_specs
     from sewnb.config import shared_data_dir
     from sewnb.pattern import load_pattern, save_pattern
     from sewnb.pattern.geometry import curve_points
@@ -131,7 +129,7 @@ def main(argv=None) -> int:
     if not Path(args.pyg_python).exists():
         print(f"pygarment interpreter {args.pyg_python} not found (see the module docstring)", file=sys.stderr)
         return 2
-    specs = spec_paths(paths)
+    specs = find_specs(paths)
     with tempfile.TemporaryDirectory(prefix="sewnb_pyg_") as tmp:
         patterns = {}
         for i, f in enumerate(specs):
@@ -144,7 +142,7 @@ def main(argv=None) -> int:
                        cwd=tmp)
         results = json.loads((Path(tmp) / "pygarment_results.json").read_text())
 
-    n_vert = n_edge = bad_files = renorm = loop_changed = 0
+    n_vert = n_edge = bad_files = renorm = loop_changed = ambiguous = 0
     worst_vert = worst_curve = 0.0
     for fname, (src, p) in patterns.items():
         r = results[fname]
@@ -152,6 +150,10 @@ def main(argv=None) -> int:
         renorm += r["renormalised"]
         for name, panel in p.panels.items():
             q = r["panels"][name]
+            # DESIGN.md §4: R = Rz·Ry·Rx (extrinsic 'xyz'); a rotation that differs under the other
+            # reading (Rx·Ry·Rz, intrinsic 'XYZ') is ambiguous between GarmentCode's conventions
+            intrinsic = Rotation.from_euler("XYZ", panel.rotation, degrees=True).as_matrix()
+            ambiguous += not np.allclose(panel.rotation_matrix(), intrinsic, atol=1e-9)
             world = panel.to_world(panel.endpoints())
             dv = float(np.abs(world - np.array(q["world"])).max())
             worst_vert = max(worst_vert, dv)
@@ -171,7 +173,8 @@ def main(argv=None) -> int:
             print(f"disagreement: {src}", file=sys.stderr)
     rows = [{"specs": len(patterns), "vertices": n_vert, "edges": n_edge,
              "max_vertex_err_cm": worst_vert, "max_curve_err_cm": worst_curve,
-             "renormalised_files": renorm, "changed_loops": loop_changed, "disagreeing_files": bad_files}]
+             "renormalised_files": renorm, "changed_loops": loop_changed, "disagreeing_files": bad_files,
+             "ambiguous_rotations": ambiguous}]
     emit(rows, title="pygarment 2.0.2 BasicPattern vs sewnb (specs written by sewnb)", json_path=args.json,
          digits=6)
     return 0 if bad_files == 0 else 1
