@@ -140,7 +140,7 @@ def test_round_trip_of_the_example_pattern(tmp_path):
     assert sorted(x.name for x in tmp_path.iterdir()) == ["ex_specification.json"]  # no temp files
     q = load_pattern(out)
     assert max_geometry_difference(p, q) < 1e-12 and same_stitches(p, q)
-    assert q.panels["front"].edges[2].params == (40.0, True, True) or q.panels["front"].edges[2].params == (40.0, False, True)
+    assert q.panels["front"].edges[2].params == (40.0, False, True)
     d = pattern_to_dict(q)
     assert d["pattern"]["stitches"][2][2] == "right_wrong"
     assert d["pattern"]["panels"]["front"]["edges"][2]["curvature"] == {"type": "circle", "params": [40.0, 0, 1]}

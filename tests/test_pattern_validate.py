@@ -67,6 +67,12 @@ def test_malformed_json(tmp_path):
     expect_load_error(tmp_path, text, "malformed_json")
 
 
+def test_unreadable_file(tmp_path):
+    with pytest.raises(PatternError) as e:
+        load_pattern(tmp_path / "absent_specification.json")
+    assert e.value.kind == "unreadable" and "absent_specification.json" in str(e.value)
+
+
 def test_missing_key_vertices(tmp_path):
     d = spec()
     del d["pattern"]["panels"]["back"]["vertices"]
@@ -98,10 +104,13 @@ def test_unknown_curvature(tmp_path):
 def test_bad_params(tmp_path):
     d = spec()
     edges(d, "back")[3]["curvature"]["params"] = [[0.5, 0.1], [0.2, 0.3]]  # two points for a quadratic
-    expect_load_error(tmp_path, d, "bad_type", "back", 3)
+    expect_load_error(tmp_path, d, "bad_params", "back", 3)
     d = spec()
     edges(d, "back")[1]["curvature"]["params"] = [40.0, 0]  # circle needs 3 numbers
-    expect_load_error(tmp_path, d, "bad_type", "back", 1)
+    expect_load_error(tmp_path, d, "bad_params", "back", 1)
+    p = example_pattern()  # in memory: the same kind from Pattern.validate()
+    p.panels["front"].edges[0].params = ((0.5, 0.1), (0.2, 0.3))
+    assert [(q.kind, q.panel, q.edge) for q in p.validate()] == [("bad_params", "front", 0)]
 
 
 def test_bad_number_nan_vertex(tmp_path):
@@ -273,7 +282,8 @@ BASE_PATHS = paths(BASE)
 FUZZ_N = int(os.environ.get("SEWNB_FUZZ_EXAMPLES", 150))
 
 
-@settings(max_examples=FUZZ_N, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=FUZZ_N, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.sampled_from(BASE_PATHS), st.sampled_from(["delete", "replace", "scale"]), JUNK)
 def test_fuzz_mutated_example_only_raises_sewnb_errors(tmp_path, path, action, junk):
     if not path and action == "delete":
@@ -281,7 +291,8 @@ def test_fuzz_mutated_example_only_raises_sewnb_errors(tmp_path, path, action, j
     check_only_sewnb_errors(tmp_path, mutate(BASE, path, action, junk))
 
 
-@settings(max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=40, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.integers(0, 10_000), st.integers(1, 40))
 def test_fuzz_truncated_text_is_malformed_json(tmp_path, cut, drop):
     text = json.dumps(BASE)

@@ -46,7 +46,7 @@ class _Reader:
     def add(self, kind, message, panel=None, edge=None):
         self.problems.append(Problem(kind, message, self.file, panel, edge))
 
-    def numbers(self, value, shape, what, panel=None, edge=None):
+    def numbers(self, value, shape, what, panel=None, edge=None, shape_kind="bad_type"):
         """``value`` as a float array of ``shape`` (-1 = any length), or None after a problem."""
         try:
             arr = np.asarray(value, dtype=float)
@@ -54,7 +54,7 @@ class _Reader:
             self.add("bad_number", f"{what} must be numbers, got {json.dumps(value)[:60]}", panel, edge)
             return None
         if arr.ndim != len(shape) or any(s not in (-1, a) for s, a in zip(shape, arr.shape)):
-            self.add("bad_type", f"{what} must have shape {shape}, got {arr.shape}", panel, edge)
+            self.add(shape_kind, f"{what} must have shape {shape}, got {arr.shape}", panel, edge)
             return None
         return arr
 
@@ -83,12 +83,12 @@ class _Reader:
         if kind == "line":
             return "line", ()
         if kind == "circle":
-            p = self.numbers(params, (3,), f"{kind} curvature params", panel, i)
+            p = self.numbers(params, (3,), f"{kind} curvature params", panel, i, "bad_params")
             if p is None:
                 return None
             return "circle", (float(p[0]) * scale, bool(p[1]), bool(p[2]))
         n = 1 if kind == "quadratic" else 2
-        p = self.numbers(params, (n, 2), f"{kind} curvature params", panel, i)
+        p = self.numbers(params, (n, 2), f"{kind} curvature params", panel, i, "bad_params")
         if p is None:
             return None
         if absolute:
@@ -240,7 +240,7 @@ def read_pattern_file(path):
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
-        return None, [Problem("malformed_json", f"cannot read file: {e}", str(path))]
+        return None, [Problem("unreadable", f"cannot read file: {e}", str(path))]
     try:
         d = json.loads(text)
     except json.JSONDecodeError as e:

@@ -1,14 +1,14 @@
 """Pattern validation: every problem at once, each named by a short stable ``kind``.
 
 Structural kinds (the reader cannot build a panel past them, so :func:`load_pattern` raises):
-``malformed_json``, ``missing_key``, ``bad_type``, ``bad_number`` (NaN/inf/non-numeric),
-``unknown_curvature``, ``bad_params``, ``bad_index`` (edge endpoint not a vertex),
-``open_loop`` (consecutive edges do not chain / no edges), ``multiple_loops`` (the loop passes
-a vertex twice).
+``unreadable`` (no such file / not text), ``malformed_json``, ``missing_key``, ``bad_type``,
+``bad_number`` (NaN/inf/non-numeric/beyond 1e6), ``unknown_curvature``, ``bad_params``
+(wrong number of curvature params), ``bad_index`` (edge endpoint not a vertex), ``open_loop``
+(consecutive edges do not chain / no edges), ``multiple_loops`` (the loop passes a vertex twice).
 
 Geometric and stitch kinds (the pattern loads; :meth:`Pattern.validate` lists them):
-``zero_length_edge``, ``out_of_range`` (an edge or vertex beyond 100 m), ``zero_area``, ``self_intersection``, ``missing_stitch_panel``,
-``missing_stitch_edge``, ``edge_in_two_stitches``.
+``zero_length_edge``, ``out_of_range`` (an edge or vertex beyond 100 m), ``zero_area``,
+``self_intersection``, ``missing_stitch_panel``, ``missing_stitch_edge``, ``edge_in_two_stitches``.
 """
 from __future__ import annotations
 
@@ -109,7 +109,8 @@ def panel_geometry_problems(panel, file=None) -> list[Problem]:
     for i in range(panel.n_edges):
         s, e = panel.edge_ends(i)
         if np.linalg.norm(e - s) < ZERO_LENGTH_CM:
-            out.append(Problem("zero_length_edge", f"edge endpoints coincide ({s[0]:.4g}, {s[1]:.4g})", file, panel.name, i))
+            out.append(Problem("zero_length_edge", f"edge endpoints coincide ({s[0]:.4g}, {s[1]:.4g})",
+                               file, panel.name, i))
     if out:
         return out
     lengths = panel.edge_lengths()
@@ -152,6 +153,7 @@ def stitch_problems(pattern, file=None) -> list[Problem]:
 
 def validate_pattern(pattern, file=None) -> list[Problem]:
     """All problems of an in-memory :class:`Pattern` (geometry only for sound panels)."""
+    file = None if file is None else str(file)
     out = []
     for panel in pattern.panels.values():
         structural = panel_structure_problems(panel, file)
