@@ -150,3 +150,23 @@ def test_split_curve_traces_the_same_curve(kind, params):
     ref = G.curve_points(kind, arr(kind, params), s, e, np.linspace(0, 1, 400))
     mid = G.curve_points(kind, arr(kind, p1), m, e, [0.5])[0]
     assert np.min(np.linalg.norm(ref - mid, axis=1)) < 0.05
+
+
+def test_checks_agree_with_real_garmentcode():
+    """The seam checks pass GarmentCode's own patterns: loop direction on every panel, the
+    orientation on almost every stitch (its short back-sleeve pieces are placed loosely)."""
+    from sewnb import config
+    from sewnb.data import GCDDataset
+    from sewnb.garments.checks import loop_direction_problems
+
+    shared = config.shared_data_dir()
+    if shared is None:
+        pytest.skip("shared/data (real GarmentCodeData samples) is absent")
+    ds = GCDDataset(shared / "gcd_samples")
+    rows, loops = [], 0
+    for i in range(0, len(ds), 9):
+        p = ds[i]
+        rows += stitch_table(p)
+        loops += len(loop_direction_problems(p))
+    assert loops == 0
+    assert np.mean([r["orientation_ok"] for r in rows]) > 0.97

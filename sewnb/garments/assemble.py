@@ -98,7 +98,7 @@ def generate_garment(family: str, design: dict | None = None, body: dict | None 
     elif family in ("pants", "jumpsuit"):
         _lower(g, design, body, iface, "pants")
     meta = {"extra": {"sewnb": {"family": family}}}
-    return g.to_pattern(meta) if name is None else _named(g.to_pattern(meta), name)
+    return _named(g.to_pattern(meta), name or family)
 
 
 def _named(p: Pattern, name: str) -> Pattern:
