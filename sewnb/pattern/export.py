@@ -60,12 +60,13 @@ def _edge_mid(panel: Panel, i: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def stitch_colors(n: int) -> list[str]:
-    """``n`` distinct hex colours (tab20, cycled)."""
+    """``n`` distinct hex colours: tab20's dark shades first, then its light ones, cycled."""
     from matplotlib import colormaps
     from matplotlib.colors import to_hex
 
     cmap = colormaps["tab20"]
-    return [to_hex(cmap(k % 20)) for k in range(n)]
+    order = list(range(0, 20, 2)) + list(range(1, 20, 2))
+    return [to_hex(cmap(order[k % 20])) for k in range(n)]
 
 
 def _stitch_labels(pattern: Pattern) -> dict:
@@ -116,6 +117,8 @@ def to_svg(pattern: Pattern, path=None, gap: float = 5.0, spacing: float = 0.5, 
             out.append(f'<text class="edge" x="{p[0]:.3f}" y="{p[1]:.3f}" fill="#555">{i}</text>')
             if (name, i) in labels:
                 k, col = labels[(name, i)]
+                seam = " ".join("{:.3f},{:.3f}".format(*xy(q)) for q in panel.edge_sample(i, spacing=spacing) + off)
+                out.append(f'<polyline class="seam" points="{seam}" fill="none" stroke="{col}" stroke-width="0.4"/>')
                 p = xy(mid + off - inward * font_cm)
                 out.append(f'<text class="stitch" x="{p[0]:.3f}" y="{p[1]:.3f}" fill="{col}" '
                            f'font-weight="bold">S{k}</text>')
