@@ -68,16 +68,22 @@ def test_every_real_spec_loads_validates_and_round_trips(tmp_path):
 def test_no_real_panel_self_intersects_and_flipped_signs_do():
     from sewnb.pattern import Edge
 
+    def flip(e):  # the opposite sign convention: v -> -v for Beziers, right -> not right for arcs
+        if e.kind in ("quadratic", "cubic"):
+            return Edge(e.start, e.end, e.kind, tuple((u, -v) for u, v in e.params), e.label)
+        if e.kind == "circle":
+            return Edge(e.start, e.end, e.kind, (e.params[0], e.params[1], not e.params[2]), e.label)
+        return e
+
     files = real_specs()[:120]
     flipped = 0
     for f in files:
         for panel in load_pattern(f).panels.values():
             assert not panel.self_intersects(), f"{f.name}:{panel.name}"
             q = panel.copy()
-            q.edges = [Edge(e.start, e.end, e.kind, tuple((u, -v) for u, v in e.params), e.label)
-                       if e.kind in ("quadratic", "cubic") else e for e in q.edges]
+            q.edges = [flip(e) for e in q.edges]
             flipped += q.self_intersects()
-    assert flipped >= 10  # the sign convention is what keeps real panels simple
+    assert flipped >= 20  # the sign convention is what keeps real panels simple
 
 
 @needs_data
