@@ -45,12 +45,9 @@ def draw_top(p: Piece, x_right: float, y: float, items: list) -> None:
             p.to((x, y), key=it[0])
 
 
-def _iface(names_keys: list, lengths: list) -> list:
-    return [(n, k, float(l)) for (n, k), l in zip(names_keys, lengths)]
-
-
 def _sides(body: dict, s: dict, half_top: float, y_top: float, kind: str) -> tuple:
-    """Hip and hem offsets shared by front and back: ``(dx_hip, y_hip, dx_hem, y_hem)``."""
+    """Hip and hem offsets beyond the waist corner, shared by front and back (``half_top`` is
+    the wider of the two half waists): ``(dx_hip, y_hip, dx_hem, y_hem)``."""
     length = min(s["length"], y_top - 3.0)
     y_hem = y_top - length
     y_hip = y_top - min(body["hips_line"], 0.6 * length)
@@ -59,10 +56,10 @@ def _sides(body: dict, s: dict, half_top: float, y_top: float, kind: str) -> tup
     return dx_hip, y_hip, dx_hip + flare, y_hem
 
 
-def straight_panel(name, s, body, items, y_top, kind, back, hem=None) -> Piece:
+def straight_panel(name, s, body, items, y_top, kind, back, hem=None, half_ref=None) -> Piece:
     """A skirt front (CCW) spanning the whole front: hem, left side (+X), waist, right side."""
     half = top_width(items) / 2
-    dx_hip, y_hip, dx_hem, y_hem = _sides(body, s, half, y_top, kind)
+    dx_hip, y_hip, dx_hem, y_hem = _sides(body, s, half_ref or half, y_top, kind)
     p = Piece(name, (-(half + dx_hem), y_hem), "leg", translation=(0, 0, BACK_Z if back else FRONT_Z))
     if hem is None:
         hem_kind = ("quadratic", ((0.5, -0.04),)) if kind == "aline" else ("line", ())
@@ -104,8 +101,9 @@ def build_basic(design, body, lengths, y_top, kind, own) -> tuple[Garment, dict]
     dw = min(0.04 * sum(lengths["front"]), 2.5) if darts else 0.0
     items = {side: top_items(lengths[side], dw, 0.4 * body["hips_line"]) for side in ("front", "back")}
     g = Garment("skirt")
-    f = straight_panel("skirt_front", s, body, items["front"], y_top, kind, back=False)
-    b = straight_panel("skirt_back", s, body, items["back"], y_top, kind, back=True).reversed()
+    ref = max(top_width(v) for v in items.values()) / 2
+    f = straight_panel("skirt_front", s, body, items["front"], y_top, kind, back=False, half_ref=ref)
+    b = straight_panel("skirt_back", s, body, items["back"], y_top, kind, back=True, half_ref=ref).reversed()
     return g, _pair(g, f, b, items)
 
 
@@ -119,7 +117,7 @@ def build_godet(design, body, lengths, y_top) -> tuple[Garment, dict]:
     inserts = []
 
     def hem(p: Piece, x_end: float, y: float, side: str):
-        dx_hip, y_hip, _, _ = _sides(body, s, top_width(items[side]) / 2, y_top, "aline")
+        dx_hip, y_hip, _, _ = _sides(body, s, ref, y_top, "aline")
         span = top_width(items[side]) / 2 + dx_hip  # notches stay inside the hip width
         height = min(0.45 * s["length"], 35.0, 0.85 * (y_hip - y))
         nw = 1.0
@@ -139,10 +137,11 @@ def build_godet(design, body, lengths, y_top) -> tuple[Garment, dict]:
             inserts.append((p.name, j, ins))
         p.to((x_end, y), key=f"hem{n}")
 
+    ref = max(top_width(v) for v in items.values()) / 2
     f = straight_panel("skirt_front", s, body, items["front"], y_top, "aline", False,
-                       hem=lambda p, x, y: hem(p, x, y, "front"))
+                       hem=lambda p, x, y: hem(p, x, y, "front"), half_ref=ref)
     b = straight_panel("skirt_back", s, body, items["back"], y_top, "aline", True,
-                       hem=lambda p, x, y: hem(p, x, y, "back")).reversed()
+                       hem=lambda p, x, y: hem(p, x, y, "back"), half_ref=ref).reversed()
     iface = _pair(g, f, b, items)
     for panel, j, ins in inserts:
         ins = ins if panel == "skirt_front" else ins.reversed()
