@@ -106,39 +106,50 @@ def densify(poly, step: float, closed: bool = True) -> np.ndarray:
     return out if closed else np.vstack([out, a[-1:]])
 
 
+class Polyline:
+    """A polyline (closed by default) with a KD-tree over its densified samples, for exact
+    closest-segment queries (:meth:`closest`). Build once, query many times."""
+
+    def __init__(self, points, closed: bool = True):
+        from scipy.spatial import cKDTree
+
+        poly = np.asarray(points, dtype=np.float64)
+        loop = np.vstack([poly, poly[:1]]) if closed else poly
+        step = max(np.linalg.norm(np.diff(loop, axis=0), axis=1).sum() / 128.0, 1e-12)
+        self.dense = densify(poly, step, closed)
+        self.closed = closed
+        self.a = self.dense if closed else self.dense[:-1]
+        self.b = np.roll(self.dense, -1, 0) if closed else self.dense[1:]
+        self.step = float(np.linalg.norm(self.b - self.a, axis=1).max(initial=0.0))  # bounds the ball
+        self.tree = cKDTree(self.dense)
+
+    def closest(self, points):
+        """Exact ``(dist (N,), a (N,2), b (N,2))``: distance and closest segment of every point.
+
+        With r the distance to the nearest sample, the closest curve point lies on a piece with
+        an end within ``r + step/2``; only pieces next to samples in that ball are candidates.
+        """
+        p = np.asarray(points, dtype=np.float64)
+        r0, _ = self.tree.query(p)
+        balls = self.tree.query_ball_point(p, r0 + 0.5 * self.step * (1 + 1e-9) + 1e-12)
+        lens = np.fromiter((len(b) for b in balls), np.int64, len(p))
+        flat = np.fromiter(itertools.chain.from_iterable(balls), np.int64, int(lens.sum()))
+        owner = np.repeat(np.arange(len(p)), 2 * lens)
+        cand = np.stack([flat, flat - 1], 1).ravel()     # grouped by point (owner ascending)
+        cand = cand % len(self.a) if self.closed else np.clip(cand, 0, len(self.a) - 1)
+        d = _seg_dist(p[owner], self.a[cand], self.b[cand])
+        starts = np.concatenate([[0], np.cumsum(2 * lens)[:-1]])
+        dmin = np.minimum.reduceat(d, starts)
+        hit = np.flatnonzero(d <= dmin[owner])
+        oh = owner[hit]
+        first = hit[np.flatnonzero(np.r_[True, oh[1:] != oh[:-1]])]  # first minimum of each point
+        best = cand[first]
+        return dmin, self.a[best], self.b[best]
+
+
 def closest_segments(points, boundary, closed: bool = True):
-    """Exact closest segment of a polyline for every point: ``(dist (N,), a (N,2), b (N,2))``.
-
-    The polyline is densified (step h) and put in a KD-tree. With r the distance to the nearest
-    sample, the closest curve point lies on a piece with an end within ``r + h/2``, so the pieces
-    next to the samples in that ball are the only candidates: the result is exact.
-    """
-    from scipy.spatial import cKDTree
-
-    p = np.asarray(points, dtype=np.float64)
-    poly = np.asarray(boundary, dtype=np.float64)
-    closed_poly = np.vstack([poly, poly[:1]]) if closed else poly
-    step = max(np.linalg.norm(np.diff(closed_poly, axis=0), axis=1).sum() / 128.0, 1e-12)
-    dense = densify(poly, step, closed)
-    A = dense if closed else dense[:-1]
-    Bp = np.roll(dense, -1, 0) if closed else dense[1:]
-    tree = cKDTree(dense)
-    r0, _ = tree.query(p)
-    balls = tree.query_ball_point(p, r0 + 0.5 * step * (1 + 1e-9) + 1e-12)
-    lens = np.fromiter((len(b) for b in balls), np.int64, len(p))
-    flat = np.fromiter(itertools.chain.from_iterable(balls), np.int64, int(lens.sum()))
-    owner = np.repeat(np.arange(len(p)), lens)
-    cand = np.concatenate([flat, flat - 1])
-    owner = np.concatenate([owner, owner])
-    if closed:
-        cand %= len(A)
-    else:
-        cand = np.clip(cand, 0, len(A) - 1)
-    d = _seg_dist(p[owner], A[cand], Bp[cand])
-    order = np.lexsort((d, owner))
-    first = order[np.searchsorted(owner[order], np.arange(len(p)))]
-    best = cand[first]
-    return d[first], A[best], Bp[best]
+    """Exact closest segment of a polyline for every point: ``(dist (N,), a (N,2), b (N,2))``."""
+    return Polyline(boundary, closed).closest(points)
 
 
 def polyline_distance(points, boundary, closed: bool = True) -> np.ndarray:
@@ -264,6 +275,7 @@ class ExactField:
 
     def __init__(self, panels, scale: float | None = None, density: float = DENSITY):
         self.polygons, self.endpoints, self.frames = [], [], []
+        self._lines = None
         for p in panels:
             if isinstance(p, (tuple, list)):
                 poly, ends = np.asarray(p[0], float), np.asarray(p[1], float)
@@ -283,6 +295,8 @@ class ExactField:
         f.polygons = [self.polygons[i] for i in idx]
         f.endpoints = [self.endpoints[i] for i in idx]
         f.frames = [self.frames[i] for i in idx]
+        if self._lines is not None:
+            f._lines = [self._lines[i] for i in idx]
         return f
 
     @staticmethod
@@ -290,9 +304,9 @@ class ExactField:
         import torch
 
         xd = x.detach().double().numpy()
-        _, a, b = closest_segments(xd, poly)
+        _, a, b = poly.closest(xd)
         a, b = torch.as_tensor(a, dtype=x.dtype), torch.as_tensor(b, dtype=x.dtype)
-        sign = torch.as_tensor(np.where(inside(xd, poly), -1.0, 1.0), dtype=x.dtype)
+        sign = torch.as_tensor(np.where(inside(xd, poly.dense), -1.0, 1.0), dtype=x.dtype)
         ab = b - a
         t = (((x - a) * ab).sum(-1) / (ab ** 2).sum(-1).clamp_min(1e-30)).clamp(0, 1)
         dc = ((x - a - t[:, None] * ab) ** 2).sum(-1).clamp_min(1e-24).sqrt() * sign
@@ -309,7 +323,9 @@ class ExactField:
             from .errors import ConfigError
 
             raise ConfigError(f"ExactField holds {self.n_panels} panels but got a batch of {x.shape[0]}")
-        return torch.stack([self._one(x[i], self.polygons[i], self.endpoints[i]) for i in range(len(x))])
+        if self._lines is None or len(self._lines) != self.n_panels:
+            self._lines = [Polyline(p) for p in self.polygons]
+        return torch.stack([self._one(x[i], self._lines[i], self.endpoints[i]) for i in range(len(x))])
 
 
 # ----------------------------------------------------------------------------- dataset cache

@@ -35,6 +35,7 @@ class PanelMesh:
     loop: np.ndarray         # (L,) boundary vertex indices, CCW
     endpoints: np.ndarray    # (K,2) = vertices[loop[endpoint_pos]]
     endpoint_pos: np.ndarray  # (K,) positions into ``loop``, increasing
+    centres: np.ndarray      # (K,2) the UDF's endpoint estimates (DBSCAN centres), same order
     info: dict = field(default_factory=dict)
 
     @property
@@ -185,21 +186,34 @@ def _cluster_centres(points: np.ndarray, cluster_eps: float, min_samples: int) -
     return np.array([points[lab == i].mean(0) for i in ids]).reshape(-1, 2)
 
 
-def snap_to_loop(vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, centres: np.ndarray, reach: float):
-    """Snap each endpoint centre onto the boundary loop; each endpoint becomes a loop vertex.
+def _face_with_edge(faces: np.ndarray, a: int, b: int) -> int:
+    hit = ((faces[:, 0] == a) & (faces[:, 1] == b)) | ((faces[:, 1] == a) & (faces[:, 2] == b)) \
+        | ((faces[:, 2] == a) & (faces[:, 0] == b))
+    return int(np.flatnonzero(hit)[0])
 
-    For each centre the closest point of the loop polyline is found. A centre outside the mesh
-    within ``4 reach`` (a sharp tip the grid cut off) is inserted as a new vertex with a new
-    triangle on that boundary edge, or moves the loop vertex it is closest to; otherwise the
-    nearer vertex of the closest segment moves onto the centre (within ``reach``) or onto the
-    closest point. Paper: "each detected endpoint is
-    matched to the closest point on the boundary loop".
-    Returns ``(vertices, faces, loop, endpoint_pos)`` with sorted unique loop positions.
+
+def snap_to_loop(vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, centres: np.ndarray, reach: float):
+    """Snap each endpoint centre onto the boundary loop; each endpoint becomes its own loop vertex.
+
+    Paper: "each detected endpoint is matched to the closest point on the boundary loop". For
+    each centre, the closest point of the loop polyline (segment a->b) decides:
+
+    - a centre *outside* the mesh within ``4 reach`` (a sharp tip the grid cut off) is added as
+      a new vertex with a new triangle on a->b (or moves the loop vertex it is closest to);
+    - else the nearer free vertex of a->b moves onto the centre (within ``reach``) or onto the
+      closest point;
+    - if both are already endpoints (two endpoints closer than a cell), a->b is split there
+      (at its middle when the closest point is a vertex).
+
+    Returns ``(vertices, faces, loop, endpoint_pos, centres)``: sorted loop positions and the
+    centres in the same order. A centre *inside* the mesh farther than ``reach`` (the tip of a
+    notch narrower than a cell, e.g. a dart) keeps its exact position in ``centres`` while its
+    loop vertex stops where the grid does.
     """
     from .fields import inside
 
-    vertices, faces, loop = vertices.copy(), faces, loop.copy()
-    new_faces, ids = [], []
+    vertices, faces, loop = vertices.copy(), faces.copy(), loop.copy()
+    ids, kept = [], []
     for c in np.asarray(centres, float).reshape(-1, 2):
         a = vertices[loop]
         ab = np.roll(a, -1, 0) - a
@@ -207,23 +221,42 @@ def snap_to_loop(vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, cent
         foot = a + t[:, None] * ab
         d = np.linalg.norm(foot - c, axis=1)
         j = int(d.argmin())
+        ia, ib = int(loop[j]), int(loop[(j + 1) % len(loop)])
         far = d[j] > 1e-9 * max(reach, 1e-12) and d[j] < 4 * reach and not inside(c[None], a)[0]
+        near_v, other_v = (ia, ib) if t[j] < 0.5 else (ib, ia)
+        target = c if (d[j] < reach or far) else foot[j]
         if far and 0.05 < t[j] < 0.95:
             vi = len(vertices)
             vertices = np.vstack([vertices, c])
-            ia, ib = loop[j], loop[(j + 1) % len(loop)]
-            new_faces.append((ib, ia, vi))
+            faces = np.vstack([faces, [[ib, ia, vi]]])
             loop = np.insert(loop, j + 1, vi)
-            ids.append(vi)
-            continue
-        vi = loop[j] if t[j] < 0.5 else loop[(j + 1) % len(loop)]
-        vertices[vi] = c if (d[j] < reach or far) else foot[j]
+        elif near_v not in ids:
+            vi = near_v
+            vertices[vi] = target
+        elif other_v not in ids and 0.25 < t[j] < 0.75:
+            vi = other_v
+            vertices[vi] = target
+        else:  # both taken: split a->b at the closest point (or at the middle if that is a vertex)
+            if not 1e-6 < t[j] < 1 - 1e-6:
+                if t[j] <= 1e-6:  # closest to a: split the segment before a instead
+                    j = (j - 1) % len(loop)
+                    ia, ib = int(loop[j]), int(loop[(j + 1) % len(loop)])
+                pt = (vertices[ia] + vertices[ib]) / 2
+            else:
+                pt = foot[j] if d[j] >= reach else c
+            vi = len(vertices)
+            vertices = np.vstack([vertices, pt])
+            f = _face_with_edge(faces, ia, ib)
+            x = [v for v in faces[f] if v not in (ia, ib)][0]
+            faces[f] = (ia, vi, x)
+            faces = np.vstack([faces, [[vi, ib, x]]])
+            loop = np.insert(loop, j + 1, vi)
         ids.append(vi)
-    if new_faces:
-        faces = np.vstack([faces, np.array(new_faces, dtype=np.int64)])
+        kept.append(c)
     where = {int(v): i for i, v in enumerate(loop)}
-    pos = np.unique(np.array([where[int(v)] for v in ids], dtype=np.int64))
-    return vertices, faces, loop, pos
+    pos = np.array([where[int(v)] for v in ids], dtype=np.int64)
+    order = np.argsort(pos)
+    return vertices, faces, loop, pos[order], np.array(kept).reshape(-1, 2)[order]
 
 
 # ----------------------------------------------------------------------------- extraction
@@ -282,7 +315,7 @@ def _finish(s, cluster_eps, min_samples, converge_tol) -> PanelMesh:
     if len(faces) == 0:
         info["empty"] = True
         z2, zi = np.zeros((0, 2)), np.zeros(0, np.int64)
-        return PanelMesh(z2, np.zeros((0, 3), np.int64), zi, z2, zi, info)
+        return PanelMesh(z2, np.zeros((0, 3), np.int64), zi, z2, zi, z2, info)
     faces, info["n_dropped_components"] = _largest_component(faces)
     verts, faces = weld(s["verts"], faces, s["h"] * 1e-2)
     loops = boundary_loops(faces)
@@ -292,8 +325,8 @@ def _finish(s, cluster_eps, min_samples, converge_tol) -> PanelMesh:
     ok = s["dp"] < converge_tol
     centres = _cluster_centres(s["pts"][ok], cluster_eps, min_samples)
     info["n_clusters"] = len(centres)
-    verts, faces, loop, pos = snap_to_loop(verts, faces, loop, centres, reach=s["h"])
-    return PanelMesh(verts, faces, loop, verts[loop[pos]].copy(), pos, info)
+    verts, faces, loop, pos, centres = snap_to_loop(verts, faces, loop, centres, reach=s["h"])
+    return PanelMesh(verts, faces, loop, verts[loop[pos]].copy(), pos, centres, info)
 
 
 # ----------------------------------------------------------------------------- back to a Panel
