@@ -3,10 +3,18 @@ import numpy as np
 import pytest
 import torch
 
+import sewnb
+
 from sewnb.models import PanelVAE, PointTransformerEncoder, PointTransformerLayer, VAEConfig, build_vae
 from sewnb.models import farthest_point_sample, knn
 from sewnb.models.vae import fourier_features, kl_divergence
 from sewnb.errors import ConfigError
+
+@pytest.fixture(autouse=True)
+def _setup():
+    """Seeds, threads and flush-denormal (Softplus(beta=100) is ~10x slower on denormals)."""
+    sewnb.setup(0, verbose=False)
+
 
 SMALL = dict(z_dim=8, enc_channels=[16, 32], enc_k=8, dec_hidden=32, dec_layers=3, n_freq=4)
 

@@ -1,0 +1,59 @@
+"""``python -m sewnb evaluate <model> ...``: score a stored checkpoint on any GCD-layout folder.
+
+``python -m sewnb evaluate vae --data DIR [--checkpoint NAME] [--split test] [--json F]`` encodes,
+decodes and meshes every panel and prints, overall and per panel family (torso, sleeve, cuff,
+skirt, pant, wb, collar, hood, insert): mean IoU, Chamfer (cm), edge-count accuracy, median
+endpoint error (cm) and the meshing + endpoint time per panel. ``--split auto`` (default) uses the
+folder's test split when it declares splits, else every garment (e.g. real GCD samples).
+"""
+from __future__ import annotations
+
+from ..cli import add_json_option
+
+
+def resolve_split(data, split: str):
+    """Spec files of ``split``; ``auto`` = test if the folder declares a split, else all."""
+    from ..data import find_split_file
+    from ..vae_train import split_files
+
+    if split == "auto":
+        split = "test" if find_split_file(data) is not None else "all"
+    return split, split_files(data, split)
+
+
+def _add_vae(p):
+    p.add_argument("--data", required=True, help="GCD-layout folder")
+    p.add_argument("--checkpoint", default="vae_tutorial")
+    p.add_argument("--split", default="auto", help="auto | train | val | test | all")
+    p.add_argument("--limit", type=int, default=None, help="at most this many panels")
+    p.add_argument("--resolution", type=int, default=None, help="meshing grid resolution")
+    p.add_argument("--batch", type=int, default=16, help="panels meshed per batch")
+    add_json_option(p)
+
+
+def evaluate_vae_command(args) -> int:
+    from .. import config, vae_eval, vae_train
+    from ..report import emit
+
+    config.setup(0)
+    model, info = vae_eval.load_vae(args.checkpoint)
+    split, files = resolve_split(args.data, args.split)
+    items = vae_train.load_items(files, progress=True)[: args.limit]
+    mesh_kw = {"resolution": args.resolution} if args.resolution else None
+    rows = vae_eval.reconstruct(model, vae_eval.panel_dataset(items, info.config), args.batch, mesh_kw)
+    title = f"VAE {args.checkpoint} on {args.data} ({split} split: {len(files)} garments, {len(rows)} panels)"
+    emit(vae_eval.summarize(rows), title, args.json, key="group",
+         extra={"checkpoint": args.checkpoint, "data": str(args.data), "split": split})
+    return 0
+
+
+MODELS = {"vae": (_add_vae, evaluate_vae_command)}
+
+
+def register(sub):
+    p = sub.add_parser("evaluate", help="evaluate a stored model (vae) on a GCD-layout folder")
+    msub = p.add_subparsers(dest="model", metavar="<model>", required=True)
+    for name, (add, func) in MODELS.items():
+        mp = msub.add_parser(name, help=f"evaluate the {name}")
+        add(mp)
+        mp.set_defaults(func=func)

@@ -1,0 +1,73 @@
+"""``python -m sewnb train <model> ...``: train a model with a documented preset and store the checkpoint.
+
+``python -m sewnb train vae --preset tutorial --data DIR [--steps N] [--out NAME]`` trains the panel
+VAE (Sec. 3.1) on the *train* split of a GCD-layout folder (sewnb-generated garments), then scores
+it on the test split and writes ``data_samples/checkpoints/<NAME>/`` (state_dict, config, metrics
+with wall time, machine and the command). Later issues add models to :data:`MODELS`.
+"""
+from __future__ import annotations
+
+import sys
+
+
+def _add_vae(p):
+    from ..vae_train import PRESETS
+
+    p.add_argument("--preset", choices=sorted(PRESETS), default="tutorial")
+    p.add_argument("--data", required=True, help="GCD-layout folder of (generated) garments; its train split is used")
+    p.add_argument("--steps", type=int, default=None, help="override the preset's number of steps")
+    p.add_argument("--out", default=None, help="checkpoint name (default vae_<preset>)")
+    p.add_argument("--eval-limit", type=int, default=400, help="test panels scored after training (0: skip)")
+    p.add_argument("--no-resume", action="store_true", help="ignore a resume state from an earlier, killed run")
+
+
+def train_vae_command(args) -> int:
+    import shutil
+    import time
+
+    from .. import checkpoints, config, vae_eval, vae_train
+
+    env = config.setup(0)
+    cfg = vae_train.preset_config(args.preset, args.steps)
+    name = args.out or f"vae_{args.preset}"
+    train_files = vae_train.split_files(args.data, "train")
+    val_files = vae_train.split_files(args.data, "val")
+    train_items = vae_train.load_items(train_files, progress=True)
+    val_items = vae_train.load_items(val_files)[:64]
+    print(f"train vae/{args.preset}: {len(train_items)} train panels from {len(train_files)} garments, "
+          f"{len(val_items)} val panels -> checkpoint {name!r}")
+    run_dir = config.cache_dir() / "runs" / name
+    if args.no_resume and run_dir.exists():
+        shutil.rmtree(run_dir)
+    t0 = time.time()
+    model, metrics = vae_train.train_vae(cfg, train_items, val_items, run_dir=run_dir)
+    metrics["command"] = "python -m sewnb " + " ".join(sys.argv[1:]) if sys.argv[0].endswith("__main__.py") \
+        else " ".join(sys.argv)
+    metrics["data"] = str(args.data)
+    metrics["n_train_garments"] = len(train_files)
+    metrics["threads"] = env.threads
+    metrics["device"] = "cpu"
+    if args.eval_limit:
+        test_items = vae_train.load_items(vae_train.split_files(args.data, "test"))[: args.eval_limit]
+        rows = vae_eval.reconstruct(model, vae_eval.panel_dataset(test_items, cfg), progress=True)
+        summary = vae_eval.summarize(rows)
+        if summary:
+            metrics["test"] = {k: v for k, v in summary[0].items() if k != "group"}
+            metrics["test_families"] = {r["group"]: {k: v for k, v in r.items() if k != "group"} for r in summary[1:]}
+            print(" ".join(f"test {k}={v:.4g}" for k, v in metrics["test"].items() if isinstance(v, float)))
+    metrics["total_wall_s"] = round(time.time() - t0, 1)
+    path = checkpoints.save(name, model, cfg, metrics)
+    print(f"saved {path} (train {metrics['train_wall_s']} s)")
+    return 0
+
+
+MODELS = {"vae": (_add_vae, train_vae_command)}
+
+
+def register(sub):
+    p = sub.add_parser("train", help="train a model (vae) with a documented preset; writes a checkpoint")
+    msub = p.add_subparsers(dest="model", metavar="<model>", required=True)
+    for name, (add, func) in MODELS.items():
+        mp = msub.add_parser(name, help=f"train the {name}")
+        add(mp)
+        mp.set_defaults(func=func)

@@ -1,0 +1,115 @@
+"""Encode -> decode -> mesh every panel with a trained VAE, and score it against the original.
+
+Used by ``python -m sewnb evaluate vae`` and ``python -m sewnb reconstruct``. For each panel:
+the encoder sees ``n_boundary`` boundary points (fixed seed), ``z = mu``, the decoder field is
+meshed by :func:`sewnb.meshing.extract_meshes` (grid, zero-level projection, UDF endpoints,
+DBSCAN), and the meshed loop is mapped back to cm with the panel's frame. Metrics
+(:mod:`sewnb.metrics`, all in cm): IoU with the true outline, symmetric boundary Chamfer,
+edge count (number of detected endpoints vs the panel's edges), Hungarian endpoint error,
+and the meshing + endpoint time per panel.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import torch
+
+from . import metrics as M
+
+MESH_DEFAULTS = dict(resolution=128, eps=0.03, converge_tol=0.015)
+
+
+def encode(model, dataset, idx=None, batch_size: int = 64) -> torch.Tensor:
+    """Latent means (P, D) of the dataset's panels (deterministic encoder input)."""
+    idx = np.arange(len(dataset)) if idx is None else np.asarray(idx)
+    out = []
+    with torch.no_grad():
+        for i in range(0, len(idx), batch_size):
+            mu, _ = model.encode(dataset.boundary_batch(idx[i:i + batch_size]))
+            out.append(mu)
+    return torch.cat(out) if out else torch.zeros(0, model.z_dim)
+
+
+def decode_meshes(model, z: torch.Tensor, mesh_kw: dict | None = None):
+    """Meshes of latents ``z`` (B, D) and the wall time in seconds (fields + meshing + endpoints)."""
+    from .meshing import extract_meshes
+
+    kw = {**MESH_DEFAULTS, **(mesh_kw or {})}
+    t0 = time.perf_counter()
+    meshes = extract_meshes(model.field_fn(z), len(z), **kw)
+    return meshes, time.perf_counter() - t0
+
+
+def score_panel(mesh, frame, panel) -> dict:
+    """Metrics of one decoded mesh against the true :class:`Panel` (cm)."""
+    true_poly = panel.polygon(spacing=0.5)
+    true_ends = panel.endpoints()
+    row = dict(n_edges_true=int(panel.n_edges), n_edges_pred=int(mesh.n_edges), empty=bool(len(mesh.loop) < 3))
+    if row["empty"]:
+        return {**row, "iou": 0.0, "chamfer_cm": float("nan"), "endpoint_cm": float("nan")}
+    loop = frame.to_cm(mesh.boundary())
+    return {**row, "iou": M.polygon_iou(loop, true_poly), "chamfer_cm": M.boundary_chamfer(loop, true_poly),
+            "endpoint_cm": M.endpoint_error(frame.to_cm(mesh.endpoints), true_ends)}
+
+
+def reconstruct(model, dataset, batch_size: int = 16, mesh_kw: dict | None = None, progress: bool = True,
+                keep_meshes: bool = False):
+    """Per-panel result rows (and meshes if ``keep_meshes``) for every panel of a
+    :class:`sewnb.vae_train.PanelFieldDataset`."""
+    from tqdm.auto import tqdm
+
+    model.eval()
+    rows, meshes = [], []
+    bar = tqdm(total=len(dataset), desc="reconstruct", unit="panel", disable=not progress, leave=False)
+    for i in range(0, len(dataset), batch_size):
+        idx = np.arange(i, min(i + batch_size, len(dataset)))
+        z = encode(model, dataset, idx)
+        with torch.enable_grad():
+            ms, sec = decode_meshes(model, z, mesh_kw)
+        for j, m in zip(idx, ms):
+            pat, name = dataset.names[j]
+            rows.append(dict(pattern=pat, panel=name, family=M.panel_family(name),
+                             **score_panel(m, dataset.frames[j], dataset.panels[j]), seconds=sec / len(idx)))
+            if keep_meshes:
+                meshes.append(m)
+        bar.update(len(idx))
+    bar.close()
+    return (rows, meshes) if keep_meshes else rows
+
+
+def summarize(rows: list[dict]) -> list[dict]:
+    """One row overall and one per panel family: n, mean IoU, mean Chamfer (cm), edge-count
+    accuracy, median endpoint error (cm), ms per panel."""
+    def agg(name, rs):
+        ch = np.array([r["chamfer_cm"] for r in rs], float)
+        ep = np.array([r["endpoint_cm"] for r in rs], float)
+        return {"group": name, "n": len(rs), "iou": float(np.mean([r["iou"] for r in rs])),
+                "iou_min": float(np.min([r["iou"] for r in rs])),
+                "chamfer_cm": float(np.nanmean(ch)) if np.isfinite(ch).any() else float("nan"),
+                "edge_acc": M.edge_count_accuracy([r["n_edges_pred"] for r in rs], [r["n_edges_true"] for r in rs]),
+                "endpoint_med_cm": float(np.nanmedian(ep)) if np.isfinite(ep).any() else float("nan"),
+                "empty": int(sum(r["empty"] for r in rs)),
+                "ms_per_panel": 1000 * float(np.mean([r["seconds"] for r in rs]))}
+
+    if not rows:
+        return []
+    out = [agg("all", rows)]
+    for fam in sorted({r["family"] for r in rows}):
+        out.append(agg(fam, [r for r in rows if r["family"] == fam]))
+    return out
+
+
+def load_vae(name: str = "vae_tutorial", root=None):
+    """``(model, info)`` of a stored VAE checkpoint (verified by :func:`sewnb.checkpoints.load`)."""
+    from . import checkpoints
+    from .models.vae import build_vae
+
+    return checkpoints.load(name, build_vae, root=root)
+
+
+def panel_dataset(items, config: dict, seed: int = 0):
+    """Deterministic (validation-style) dataset of panel items with a checkpoint's sampling config."""
+    from .vae_train import PanelFieldDataset
+
+    return PanelFieldDataset(items, config["sampling"], config["loss"]["udf_trunc"], seed=seed, fixed=True)

@@ -1,0 +1,280 @@
+"""Training the panel VAE (Sec. 3.1, Eq. 3-4) with :class:`sewnb.train.Trainer`.
+
+``L = L_sdf + L_udf + lambda_KL KL`` with
+``L_sdf = mean |d_c - d~_c| + lambda_grad mean (|grad_x d_c| - 1)^2`` and the same for ``d_p``
+(the paper writes sums over the queries; sewnb averages, which only rescales the lambdas).
+``d~_p`` is *truncated* at ``udf_trunc``: far from every endpoint the decoder need not model
+d_p exactly, and its eikonal term is applied only where the truncated target is below the
+truncation (elsewhere the truncated field is flat).
+
+Data: :class:`PanelFieldDataset` holds each panel's dense outline (normalized per panel, see
+:mod:`sewnb.fields`) and draws **fresh** boundary points and near-boundary / near-endpoint /
+uniform queries every epoch, deterministically from ``(seed, epoch, index)``. The exact SDF of
+the queries is computed with a k-d tree on the densified outline plus the exact distance to the
+segments next to the nearest outline vertices (:class:`Outline`, the tree built once per panel),
+~8x faster than :func:`sewnb.fields.sdf` (which builds its tree per call) and equal to it (tested).
+
+Presets (:data:`PRESETS`): ``tutorial`` fits the 2-core CPU budget (<= 20 min), ``paper``
+has paper-scale sizes for a GPU. A checkpoint's ``config.json`` is the full preset dict
+(model, train, loss, sampling): ``checkpoints.load_or_train`` compares it exactly.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from matplotlib.path import Path as MplPath
+from scipy.spatial import cKDTree
+
+from . import fields
+from .errors import ConfigError
+from .models.vae import PanelVAE, VAEConfig, build_vae, kl_divergence
+
+# ----------------------------------------------------------------------------- presets
+_TUTORIAL = {
+    "model": VAEConfig(z_dim=32, enc_channels=(32, 64, 128), enc_k=16, enc_stride=4, enc_blocks=1,
+                       dec_hidden=128, dec_layers=4, n_freq=6, act="softplus").to_dict(),
+    "train": dict(steps=1500, batch_size=32, lr=1e-3, weight_decay=0.0, lr_schedule="cosine", warmup=50,
+                  grad_clip=1.0, val_every=250, ckpt_every=250, log_every=25, seed=0),
+    "loss": dict(lambda_grad=0.1, lambda_kl=1e-5, udf_trunc=0.3, n_eik=256),
+    "sampling": dict(n_boundary=256, n_query=1024, uniform=0.2, near_boundary=0.55, near_endpoint=0.25,
+                     sigma_boundary=[0.01, 0.08], sigma_endpoint=0.03, max_segment=0.01),
+}
+_PAPER = {  # the paper gives no sizes; these follow DeepSDF/ISP-scale decoders and a full PT encoder
+    "model": VAEConfig(z_dim=64, enc_channels=(64, 128, 256, 512), enc_k=16, enc_stride=4, enc_blocks=2,
+                       dec_hidden=512, dec_layers=8, n_freq=8, act="softplus").to_dict(),
+    "train": dict(steps=200_000, batch_size=64, lr=5e-4, weight_decay=0.0, lr_schedule="cosine", warmup=2000,
+                  grad_clip=1.0, val_every=5000, ckpt_every=5000, log_every=100, seed=0),
+    "loss": dict(lambda_grad=0.1, lambda_kl=1e-5, udf_trunc=0.3, n_eik=2048),
+    "sampling": dict(n_boundary=2048, n_query=8192, uniform=0.2, near_boundary=0.55, near_endpoint=0.25,
+                     sigma_boundary=[0.005, 0.05], sigma_endpoint=0.02, max_segment=0.005),
+}
+PRESETS = {"tutorial": _TUTORIAL, "paper": _PAPER}
+
+
+def preset_config(name: str = "tutorial", steps: int | None = None) -> dict:
+    """A deep copy of preset ``name`` (``steps`` overrides the training length)."""
+    if name not in PRESETS:
+        raise ConfigError(f"unknown VAE preset {name!r}; choose one of {sorted(PRESETS)}")
+    cfg = copy.deepcopy(PRESETS[name])
+    cfg["preset"] = name
+    if steps is not None:
+        cfg["train"]["steps"] = int(steps)
+        cfg["train"]["val_every"] = min(cfg["train"]["val_every"], max(1, int(steps)))
+        cfg["train"]["ckpt_every"] = min(cfg["train"]["ckpt_every"], max(1, int(steps)))
+    return cfg
+
+
+def query_mix(sampling: dict) -> fields.QueryMix:
+    return fields.QueryMix(uniform=sampling["uniform"], near_boundary=sampling["near_boundary"],
+                           near_endpoint=sampling["near_endpoint"],
+                           sigma_boundary=tuple(sampling["sigma_boundary"]), sigma_endpoint=sampling["sigma_endpoint"])
+
+
+# ----------------------------------------------------------------------------- fast exact SDF
+class Outline:
+    """A closed outline with a k-d tree over its vertices and a point-in-polygon path."""
+
+    def __init__(self, loop: np.ndarray, max_segment: float = 0.01):
+        self.h = float(max_segment)
+        self.loop = fields.densify(loop, max_segment)
+        self.tree = cKDTree(self.loop)
+        self.path = MplPath(np.vstack([self.loop, self.loop[:1]]), closed=True)
+
+    def distance(self, points: np.ndarray, k: int = 6) -> np.ndarray:
+        """Exact distance to the polyline.
+
+        Candidates are the segments next to the ``k`` nearest vertices. The closest curve point
+        lies on a segment (length <= h) with an end within ``R = sqrt(d^2 + h^2/4)``; when the
+        k-th neighbour is closer than R some such end may be missing, and those (rare) points fall
+        back to :func:`sewnb.fields.polyline_distance`.
+        """
+        p = np.asarray(points, float)
+        m = len(self.loop)
+        k = min(k, m)
+        dk, idx = self.tree.query(p, k=k)
+        idx, dk = np.asarray(idx).reshape(len(p), -1), np.asarray(dk).reshape(len(p), -1)
+        start = np.concatenate([idx, (idx - 1) % m], axis=1)         # (N, 2k) segment starts
+        a, b = self.loop[start], self.loop[(start + 1) % m]
+        ab = b - a
+        ap = p[:, None] - a
+        t = np.clip((ap * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-300), 0.0, 1.0)
+        d = np.sqrt(((ap - t[..., None] * ab) ** 2).sum(-1).min(1))
+        unsure = dk[:, -1] <= np.sqrt(d ** 2 + 0.25 * self.h ** 2) + 1e-12
+        if k < m and unsure.any():
+            d[unsure] = fields.polyline_distance(p[unsure], self.loop)
+        return d
+
+    def sdf(self, points: np.ndarray) -> np.ndarray:
+        """Signed distance (negative inside), Eq. 1."""
+        d = self.distance(points)
+        return np.where(self.path.contains_points(points), -d, d)
+
+
+def outline_sdf(points, loop, max_segment: float = 0.01) -> np.ndarray:
+    """Exact SDF of ``points`` to the closed polyline ``loop`` via :class:`Outline` (one-off use)."""
+    return Outline(loop, max_segment).sdf(points)
+
+
+# ----------------------------------------------------------------------------- dataset
+class PanelFieldDataset(torch.utils.data.Dataset):
+    """Panels -> fresh (boundary, query, d_c, d_p) samples each epoch (normalized per panel).
+
+    ``items`` are ``(pattern name, panel name, Panel)`` (as :func:`sewnb.fields.iter_panels`
+    yields). ``fixed=True`` always uses epoch 0 (validation). Each item is a dict of float32
+    tensors ``boundary (Nb,2)``, ``query (Nq,2)``, ``sdf (Nq,)``, ``udf (Nq,)`` (truncated),
+    plus ``index``.
+    """
+
+    def __init__(self, items, sampling: dict, udf_trunc: float | None = None, seed: int = 0,
+                 fixed: bool = False, progress: bool = False):
+        from tqdm.auto import tqdm
+
+        self.sampling, self.udf_trunc, self.seed, self.fixed = dict(sampling), udf_trunc, seed, fixed
+        self.mix = query_mix(sampling)
+        self.epoch = 0
+        self.names, self.frames, self.outlines, self.endpoints, self.panels = [], [], [], [], []
+        for pat, name, panel in tqdm(list(items), desc="outlines", disable=not progress, leave=False):
+            frame, poly, ends = fields.panel_outline(panel)
+            self.names.append((pat, name))
+            self.frames.append(frame)
+            self.outlines.append(Outline(poly, sampling.get("max_segment", 0.01)))
+            self.endpoints.append(np.asarray(ends, float))
+            self.panels.append(panel)
+
+    def __len__(self) -> int:
+        return len(self.outlines)
+
+    def set_epoch(self, epoch: int) -> None:
+        self.epoch = int(epoch)
+
+    def samples(self, i: int, epoch: int | None = None) -> dict:
+        epoch = 0 if self.fixed else (self.epoch if epoch is None else epoch)
+        rng = np.random.default_rng([self.seed, epoch, i])
+        o, ends, s = self.outlines[i], self.endpoints[i], self.sampling
+        boundary = fields.boundary_points(o.loop, s["n_boundary"], rng)
+        q = fields.sample_queries(o.loop, ends, s["n_query"], self.mix, rng)
+        return dict(boundary=boundary, query=q, sdf=o.sdf(q), udf=fields.udf(q, ends, self.udf_trunc))
+
+    def __getitem__(self, i: int) -> dict:
+        out = {k: torch.as_tensor(v, dtype=torch.float32) for k, v in self.samples(int(i)).items()}
+        out["index"] = torch.tensor(int(i))
+        return out
+
+    def boundary_batch(self, idx, n: int | None = None, epoch: int = 0) -> torch.Tensor:
+        """Encoder inputs (B, Nb, 2) of panels ``idx`` (deterministic: epoch 0 unless given)."""
+        n = n or self.sampling["n_boundary"]
+        pts = [fields.boundary_points(self.outlines[i].loop, n, np.random.default_rng([self.seed, epoch, int(i)]))
+               for i in idx]
+        return torch.as_tensor(np.stack(pts), dtype=torch.float32)
+
+
+# ----------------------------------------------------------------------------- loss
+def _eikonal(y: torch.Tensor, x: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+    g = torch.autograd.grad(y.sum(), x, create_graph=True)[0]
+    r = (g.norm(dim=-1) - 1.0) ** 2
+    if mask is None:
+        return r.mean()
+    return (r * mask).sum() / mask.sum().clamp_min(1.0)
+
+
+def vae_loss(model, batch: dict, loss_cfg: dict):
+    """Eq. 3-4: L1 on d_c and (truncated) d_p, eikonal terms on both, KL. Returns (loss, logs)."""
+    n_eik = int(loss_cfg.get("n_eik", 0))
+    use_eik = loss_cfg["lambda_grad"] > 0 and n_eik > 0 and torch.is_grad_enabled()
+    xe = batch["query"][:, :n_eik].detach().requires_grad_(True) if use_eik else None
+    pred, ye, mu, logvar = model(batch["boundary"], batch["query"], xe)
+    l_sdf = (pred[..., 0] - batch["sdf"]).abs().mean()
+    l_udf = (pred[..., 1] - batch["udf"]).abs().mean()
+    kl = kl_divergence(mu, logvar)
+    loss = l_sdf + l_udf + loss_cfg["lambda_kl"] * kl
+    logs = {"sdf_l1": float(l_sdf.detach()), "udf_l1": float(l_udf.detach()), "kl": float(kl.detach())}
+    if use_eik:
+        trunc = loss_cfg.get("udf_trunc")
+        mask = (batch["udf"][:, :n_eik] < trunc - 1e-6).float() if trunc else None
+        e_sdf, e_udf = _eikonal(ye[..., 0], xe), _eikonal(ye[..., 1], xe, mask)
+        loss = loss + loss_cfg["lambda_grad"] * (e_sdf + e_udf)
+        logs.update(eik_sdf=float(e_sdf.detach()), eik_udf=float(e_udf.detach()))
+    return loss, logs
+
+
+# ----------------------------------------------------------------------------- data sources
+def split_files(data_dir, split: str = "train") -> list[Path]:
+    """Spec files of ``split`` (train, val/validation, test, or all) in a GCD-layout folder.
+
+    The split comes from the folder's split file (sewnb's ``sewnb_split.json`` or GCD's official
+    one, read by :class:`sewnb.data.GCDDataset`). Without one, a deterministic 80/10/10 split by a
+    hash of the garment id is used.
+    """
+    from .data import GCDDataset, find_split_file
+
+    d = Path(data_dir)
+    if not d.is_dir():
+        raise ConfigError(f"data folder {d} does not exist", file=d)
+    split = {"val": "validation", "training": "train"}.get(split, split)
+    if split not in ("train", "validation", "test", "all"):
+        raise ConfigError(f"unknown split {split!r} (train, val, test or all)")
+    if split == "all" or find_split_file(d) is not None:
+        return sorted(GCDDataset(d, None if split == "all" else split).paths.values())
+    bucket = {"train": range(0, 8), "validation": range(8, 9), "test": range(9, 10)}[split]
+    return [f for sid, f in sorted(GCDDataset(d).paths.items())
+            if int(hashlib.sha256(sid.encode()).hexdigest(), 16) % 10 in bucket]
+
+
+def load_items(files, progress: bool = False) -> list:
+    """``(pattern, panel name, Panel)`` of every panel of the spec files."""
+    from tqdm.auto import tqdm
+
+    return list(fields.iter_panels(tqdm(list(files), desc="patterns", disable=not progress, leave=False)))
+
+
+# ----------------------------------------------------------------------------- training
+def train_vae(config: dict, train_items, val_items=None, run_dir=None, progress: bool = True,
+              model: PanelVAE | None = None):
+    """Train a VAE with ``config`` (a preset dict) on panel items; returns ``(model, metrics)``."""
+    from .train import Trainer, TrainConfig
+
+    tcfg = TrainConfig(**config["train"])
+    model = model if model is not None else build_vae(config)
+    train_set = PanelFieldDataset(train_items, config["sampling"], config["loss"]["udf_trunc"], seed=tcfg.seed,
+                                  progress=progress)
+    val_set = None
+    if val_items:
+        val_set = PanelFieldDataset(val_items, config["sampling"], config["loss"]["udf_trunc"], seed=tcfg.seed + 1,
+                                    fixed=True)
+    loss_cfg = config["loss"]
+
+    def loss_fn(m, batch):
+        return vae_loss(m, batch, loss_cfg)
+
+    trainer = Trainer(model, loss_fn, train_set, tcfg, val_set=val_set, run_dir=run_dir, progress=progress)
+    t0 = time.time()
+    hist = trainer.fit()
+    last_logs = hist["logs"][-1] if hist["logs"] else {}
+    metrics = {
+        "train_wall_s": round(hist["wall_s"], 1), "steps": tcfg.steps, "final_loss": hist["loss"][-1] if hist["loss"] else None,
+        **{f"final_{k}": v for k, v in last_logs.items()},
+        "val": hist["val"], "n_train_panels": len(train_set), "n_val_panels": len(val_set) if val_set else 0,
+        "machine": f"{platform.node()} {platform.machine()} {platform.processor() or ''}".strip(),
+        "torch_threads": torch.get_num_threads(), "elapsed_s": round(time.time() - t0, 1),
+        "n_params": sum(p.numel() for p in model.parameters()),
+    }
+    model.eval()
+    return model, metrics
+
+
+def describe(config: dict) -> dict:
+    """Flat summary of a config for printing."""
+    m, t = config["model"], config["train"]
+    return {"preset": config.get("preset"), "z_dim": m["z_dim"], "dec": f"{m['dec_layers']}x{m['dec_hidden']}",
+            "enc": "-".join(map(str, m["enc_channels"])), "steps": t["steps"], "batch": t["batch_size"],
+            "n_query": config["sampling"]["n_query"]}
+
+
+__all__ = ["PRESETS", "preset_config", "PanelFieldDataset", "Outline", "outline_sdf", "vae_loss",
+           "train_vae", "split_files", "load_items"]
