@@ -10,16 +10,31 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..pattern import geometry as G
 from .builder import Garment, Piece, add_mirrored, right_name, split_curve
 
 FRONT_Z, BACK_Z = 30.0, -25.0
 
-NECKLINES = {  # neckline N → C (neck point to centre), v > 0 scoops into the panel
-    "v": ("line", ()),
-    "scoop": ("quadratic", ((0.35, 0.35),)),
-    "square": ("cubic", ((0.05, 0.45), (0.55, 0.45))),
-    "boat": ("cubic", ((0.3, 0.12), (0.7, 0.12))),
-}
+# front necklines N → C: control points as fractions of the box [0, Nx] x [Cy, Ny] they stay in
+# (so a deep, wide neckline never reaches the armhole)
+NECKLINES = {"scoop": ("quadratic", [(1.0, 0.0)]), "square": ("cubic", [(1.0, 0.15), (0.15, 0.0)]),
+             "boat": ("cubic", [(0.55, 0.8), (0.2, 0.0)])}
+
+
+def neckline(kind: str, n, c) -> tuple:
+    """``(kind, params)`` of a front neckline from the neck point ``n`` to the centre ``c``."""
+    n, c = np.asarray(n, dtype=float), np.asarray(c, dtype=float)
+    if kind == "v":
+        return "line", ()
+    if kind == "crew":  # circle arc; its apex kept inside the box
+        d = c - n
+        chord = float(np.linalg.norm(d))
+        normal = np.array([-d[1], d[0]]) / chord
+        sag = min(0.35 * chord, 0.9 * (n[0] / 2) / abs(normal[0]), 0.9 * ((n[1] - c[1]) / 2) / abs(normal[1]))
+        return "circle", ((chord**2 / 4 + sag**2) / (2 * sag), False, False)
+    curve, fracs = NECKLINES[kind]
+    ctrl = np.array([[fx * n[0], c[1] + fy * (n[1] - c[1])] for fx, fy in fracs])
+    return curve, tuple(map(tuple, G.abs_to_rel(ctrl, n, c)))
 
 
 def _scoop(kind: str, depth: float, chord: float) -> tuple:
@@ -81,10 +96,8 @@ def torso_half(name: str, design: dict, f: dict, back: bool) -> Piece:
     c = np.array([0.0, n[1] - (f["depth_back"] if back else f["depth_front"])])
     if back:
         kind, params = _scoop("quadratic", 0.35, 0) if t["neckline"] in ("crew", "scoop") else ("line", ())
-    elif t["neckline"] == "crew":
-        kind, params = _scoop("circle", 0.7, float(np.linalg.norm(c - n)))
     else:
-        kind, params = NECKLINES[t["neckline"]]
+        kind, params = neckline(t["neckline"], n, c)
     p.to(c, kind, params, key="neck", label="left_collar")
     return p.close(key="center")
 
