@@ -18,7 +18,8 @@ def register(sub):
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    p.add_argument("--family", default=None, help="only this family (default: GCD's mix)")
+    p.add_argument("--family", default=None, choices=("dress", "top", "skirt", "pants", "jumpsuit"),
+                   help="only this family (default: GCD's mix)")
     p.add_argument("--random-bodies", action="store_true", help="sample a body per garment (default mean_all)")
     p.add_argument("--start", type=int, default=0, help="first index (ids are <prefix>_<seed>_<index>)")
     add_json_option(p)
@@ -112,8 +113,11 @@ def generate(out, n: int, seed: int = 0, workers: int | None = None, family: str
 def run(args) -> int:
     import time
 
+    from ..errors import ConfigError
     from ..report import emit
 
+    if args.n < 1:
+        raise ConfigError(f"--n must be at least 1, got {args.n}")
     t0 = time.perf_counter()
     counts = generate(args.out, args.n, args.seed, args.workers, args.family, args.random_bodies, args.start)
     counts["seconds"] = time.perf_counter() - t0
