@@ -170,3 +170,13 @@ def test_checks_agree_with_real_garmentcode():
         loops += len(loop_direction_problems(p))
     assert loops == 0
     assert np.mean([r["orientation_ok"] for r in rows]) > 0.97
+
+
+@pytest.mark.parametrize("neckline", ["crew", "v", "scoop", "square", "boat"])
+def test_extreme_necklines_and_armholes_stay_simple(neckline):
+    for depth, width, armhole, arm_depth in [(22, 7, "circle", 0.45), (2, 0, "cubic", 0.1), (22, 0, "quadratic", 0.45)]:
+        d = default_design("top")
+        d["top"].update(neckline=neckline, neck_depth=depth, neck_width=width, armhole=armhole,
+                        armhole_depth=arm_depth, ease=2.0)
+        p = generate_garment("top", d, body=sample_body(11))
+        assert not any(garment_problems(p).values()), (neckline, depth, width, armhole)
