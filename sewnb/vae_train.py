@@ -10,9 +10,8 @@ truncation (elsewhere the truncated field is flat).
 Data: :class:`PanelFieldDataset` holds each panel's dense outline (normalized per panel, see
 :mod:`sewnb.fields`) and draws **fresh** boundary points and near-boundary / near-endpoint /
 uniform queries every epoch, deterministically from ``(seed, epoch, index)``. The exact SDF of
-the queries is computed with a k-d tree on the densified outline plus the exact distance to the
-segments next to the nearest outline vertices (:class:`Outline`, the tree built once per panel),
-~8x faster than :func:`sewnb.fields.sdf` (which builds its tree per call) and equal to it (tested).
+the queries comes from :class:`Outline`, which keeps each panel's k-d tree
+(:class:`sewnb.fields.Polyline`) for the whole run instead of rebuilding it per call.
 
 Presets (:data:`PRESETS`): ``tutorial`` fits the 2-core CPU budget (<= 20 min), ``paper``
 has paper-scale sizes for a GPU. A checkpoint's ``config.json`` is the full preset dict
@@ -29,7 +28,6 @@ from pathlib import Path
 import numpy as np
 import torch
 from matplotlib.path import Path as MplPath
-from scipy.spatial import cKDTree
 
 from . import fields
 from .errors import ConfigError
@@ -78,37 +76,18 @@ def query_mix(sampling: dict) -> fields.QueryMix:
 
 # ----------------------------------------------------------------------------- fast exact SDF
 class Outline:
-    """A closed outline with a k-d tree over its vertices and a point-in-polygon path."""
+    """A panel's closed outline for repeated exact SDF queries: the k-d tree of
+    :class:`sewnb.fields.Polyline` (built once per panel, not per call as in :func:`sewnb.fields.sdf`)
+    and a matplotlib path for the sign."""
 
     def __init__(self, loop: np.ndarray, max_segment: float = 0.01):
-        self.h = float(max_segment)
         self.loop = fields.densify(loop, max_segment)
-        self.tree = cKDTree(self.loop)
+        self.polyline = fields.Polyline(self.loop)
         self.path = MplPath(np.vstack([self.loop, self.loop[:1]]), closed=True)
 
-    def distance(self, points: np.ndarray, k: int = 6) -> np.ndarray:
-        """Exact distance to the polyline.
-
-        Candidates are the segments next to the ``k`` nearest vertices. The closest curve point
-        lies on a segment (length <= h) with an end within ``R = sqrt(d^2 + h^2/4)``; when the
-        k-th neighbour is closer than R some such end may be missing, and those (rare) points fall
-        back to :func:`sewnb.fields.polyline_distance`.
-        """
-        p = np.asarray(points, float)
-        m = len(self.loop)
-        k = min(k, m)
-        dk, idx = self.tree.query(p, k=k)
-        idx, dk = np.asarray(idx).reshape(len(p), -1), np.asarray(dk).reshape(len(p), -1)
-        start = np.concatenate([idx, (idx - 1) % m], axis=1)         # (N, 2k) segment starts
-        a, b = self.loop[start], self.loop[(start + 1) % m]
-        ab = b - a
-        ap = p[:, None] - a
-        t = np.clip((ap * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-300), 0.0, 1.0)
-        d = np.sqrt(((ap - t[..., None] * ab) ** 2).sum(-1).min(1))
-        unsure = dk[:, -1] <= np.sqrt(d ** 2 + 0.25 * self.h ** 2) + 1e-12
-        if k < m and unsure.any():
-            d[unsure] = fields.polyline_distance(p[unsure], self.loop)
-        return d
+    def distance(self, points: np.ndarray) -> np.ndarray:
+        """Exact unsigned distance to the outline."""
+        return self.polyline.closest(points)[0]
 
     def sdf(self, points: np.ndarray) -> np.ndarray:
         """Signed distance (negative inside), Eq. 1."""
