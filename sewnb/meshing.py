@@ -192,7 +192,43 @@ def _face_with_edge(faces: np.ndarray, a: int, b: int) -> int:
     return int(np.flatnonzero(hit)[0])
 
 
-def snap_to_loop(vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, centres: np.ndarray, reach: float):
+def _split_boundary_edge(vertices, faces, loop, j, point):
+    """Insert ``point`` on boundary edge loop[j] -> loop[j+1], splitting its triangle."""
+    ia, ib = int(loop[j]), int(loop[(j + 1) % len(loop)])
+    vi = len(vertices)
+    vertices = np.vstack([vertices, point])
+    f = _face_with_edge(faces, ia, ib)
+    x = [v for v in faces[f] if v not in (ia, ib)][0]
+    faces = faces.copy()
+    faces[f] = (ia, vi, x)
+    faces = np.vstack([faces, [[vi, ib, x]]])
+    return vertices, faces, np.insert(loop, j + 1, vi), vi
+
+
+def _closest_on_loop(vertices, loop, c):
+    a = vertices[loop]
+    ab = np.roll(a, -1, 0) - a
+    t = np.clip(((c - a) * ab).sum(1) / np.maximum((ab ** 2).sum(1), 1e-300), 0, 1)
+    foot = a + t[:, None] * ab
+    d = np.linalg.norm(foot - c, axis=1)
+    j = int(d.argmin())
+    return j, t[j], foot[j], d[j]
+
+
+def _bilinear(grid: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Bilinear interpolation of an (R,R) grid over [-1,1]^2 (row = y index) at points (m,2)."""
+    r = grid.shape[0]
+    u = np.clip((pts + 1.0) / 2.0 * (r - 1), 0, r - 1 - 1e-9)
+    i0 = np.floor(u).astype(int)
+    f = u - i0
+    g = grid
+    x0, y0 = i0[:, 0], i0[:, 1]
+    return ((1 - f[:, 0]) * (1 - f[:, 1]) * g[y0, x0] + f[:, 0] * (1 - f[:, 1]) * g[y0, x0 + 1]
+            + (1 - f[:, 0]) * f[:, 1] * g[y0 + 1, x0] + f[:, 0] * f[:, 1] * g[y0 + 1, x0 + 1])
+
+
+def snap_to_loop(vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, centres: np.ndarray, reach: float,
+                 sdf_grid: np.ndarray | None = None):
     """Snap each endpoint centre onto the boundary loop; each endpoint becomes its own loop vertex.
 
     Paper: "each detected endpoint is matched to the closest point on the boundary loop". For
@@ -205,27 +241,30 @@ def snap_to_loop(vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, cent
     - if both are already endpoints (two endpoints closer than a cell), a->b is split there
       (at its middle when the closest point is a vertex).
 
+    A centre *inside* the mesh farther than ``2 reach`` from the loop is the tip of a notch
+    narrower than a cell (a dart): "closest" is ambiguous there (the neighbouring dart's notch
+    may be as close). With ``sdf_grid`` (d_c on the grid) it goes to the span between two
+    attached endpoints whose nearest loop vertex is joined to it by a path with the smallest
+    max |d_c| (the collapsed notch, where d_c stays ~0); without, to the span where inserting it
+    adds the least length (``|a-c| + |c-b| - |a-b|``).
     Returns ``(vertices, faces, loop, endpoint_pos, centres)``: sorted loop positions and the
-    centres in the same order. A centre *inside* the mesh farther than ``reach`` (the tip of a
-    notch narrower than a cell, e.g. a dart) keeps its exact position in ``centres`` while its
-    loop vertex stops where the grid does.
+    centres (exact positions) in the same order.
     """
     from .fields import inside
 
     vertices, faces, loop = vertices.copy(), faces.copy(), loop.copy()
-    ids, kept = [], []
+    ids, kept, deep = [], [], []
     for c in np.asarray(centres, float).reshape(-1, 2):
-        a = vertices[loop]
-        ab = np.roll(a, -1, 0) - a
-        t = np.clip(((c - a) * ab).sum(1) / np.maximum((ab ** 2).sum(1), 1e-300), 0, 1)
-        foot = a + t[:, None] * ab
-        d = np.linalg.norm(foot - c, axis=1)
-        j = int(d.argmin())
+        j, t, foot, d = _closest_on_loop(vertices, loop, c)
         ia, ib = int(loop[j]), int(loop[(j + 1) % len(loop)])
-        far = d[j] > 1e-9 * max(reach, 1e-12) and d[j] < 4 * reach and not inside(c[None], a)[0]
-        near_v, other_v = (ia, ib) if t[j] < 0.5 else (ib, ia)
-        target = c if (d[j] < reach or far) else foot[j]
-        if far and 0.05 < t[j] < 0.95:
+        outside = not inside(c[None], vertices[loop])[0]
+        far = d > 1e-9 * max(reach, 1e-12) and d < 4 * reach and outside
+        if not outside and d > 2 * reach:
+            deep.append(c)
+            continue
+        near_v, other_v = (ia, ib) if t < 0.5 else (ib, ia)
+        target = c if (d < reach or far) else foot
+        if far and 0.05 < t < 0.95:
             vi = len(vertices)
             vertices = np.vstack([vertices, c])
             faces = np.vstack([faces, [[ib, ia, vi]]])
@@ -233,26 +272,54 @@ def snap_to_loop(vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, cent
         elif near_v not in ids:
             vi = near_v
             vertices[vi] = target
-        elif other_v not in ids and 0.25 < t[j] < 0.75:
+        elif other_v not in ids and 0.25 < t < 0.75:
             vi = other_v
             vertices[vi] = target
         else:  # both taken: split a->b at the closest point (or at the middle if that is a vertex)
-            if not 1e-6 < t[j] < 1 - 1e-6:
-                if t[j] <= 1e-6:  # closest to a: split the segment before a instead
+            if not 1e-6 < t < 1 - 1e-6:
+                if t <= 1e-6:  # closest to a: split the segment before a instead
                     j = (j - 1) % len(loop)
-                    ia, ib = int(loop[j]), int(loop[(j + 1) % len(loop)])
-                pt = (vertices[ia] + vertices[ib]) / 2
+                pt = (vertices[loop[j]] + vertices[loop[(j + 1) % len(loop)]]) / 2
             else:
-                pt = foot[j] if d[j] >= reach else c
-            vi = len(vertices)
-            vertices = np.vstack([vertices, pt])
-            f = _face_with_edge(faces, ia, ib)
-            x = [v for v in faces[f] if v not in (ia, ib)][0]
-            faces[f] = (ia, vi, x)
-            faces = np.vstack([faces, [[vi, ib, x]]])
-            loop = np.insert(loop, j + 1, vi)
+                pt = foot if d >= reach else c
+            vertices, faces, loop, vi = _split_boundary_edge(vertices, faces, loop, j, pt)
         ids.append(vi)
         kept.append(c)
+    if deep:  # spans between the attached endpoints, fixed before any deep centre is placed
+        n = len(loop)
+        where = {int(v): i for i, v in enumerate(loop)}
+        order = np.argsort([where[int(v)] for v in ids])
+        P = np.array([where[int(ids[i])] for i in order], dtype=np.int64)
+        E = np.array([kept[i] for i in order]).reshape(-1, 2)
+        spans = [np.arange(P[k] + 1, P[(k + 1) % len(P)] + (n if P[(k + 1) % len(P)] <= P[k] else 0)) % n
+                 for k in range(len(P))]
+        choice = []
+        for c in deep:
+            dl = np.linalg.norm(vertices[loop] - c, axis=1)
+            if len(P) < 2:
+                choice.append((int(loop[int(dl.argmin())]), int(dl.argmin())))
+                continue
+            near = np.array([dl[sp].min() if len(sp) else np.inf for sp in spans])
+            if sdf_grid is not None:   # the collapsed notch: |d_c| stays small from c to its loop end
+                cost = np.full(len(spans), np.inf)
+                for k in np.flatnonzero(near <= np.min(near) + 8 * reach):
+                    v = vertices[loop[spans[k][np.argmin(dl[spans[k]])]]]
+                    seg = c + np.linspace(0, 1, 24)[:, None] * (v - c)
+                    cost[k] = np.abs(_bilinear(sdf_grid, seg)).max() + 1e-3 * near[k]
+            else:                      # fewest added length |a-c| + |c-b| - |a-b|
+                En = np.roll(E, -1, 0)
+                cost = np.linalg.norm(E - c, axis=1) + np.linalg.norm(En - c, axis=1) - np.linalg.norm(En - E, axis=1)
+                cost[near > np.min(near) + 3 * reach] = np.inf
+            k = int(np.argmin(cost)) if np.isfinite(cost).any() else int(np.argmin(near))
+            sp = spans[k]
+            choice.append((int(loop[sp[np.argmin(dl[sp])]]), None) if len(sp) else (None, int(loop[P[k]])))
+        for c, (vid, after) in zip(deep, choice):
+            if vid is None or vid in ids:  # no free loop vertex in the span: split an edge
+                j = {int(v): i for i, v in enumerate(loop)}[after if vid is None else vid]
+                mid = (vertices[loop[j]] + vertices[loop[(j + 1) % len(loop)]]) / 2
+                vertices, faces, loop, vid = _split_boundary_edge(vertices, faces, loop, j, mid)
+            ids.append(vid)
+            kept.append(c)
     where = {int(v): i for i, v in enumerate(loop)}
     pos = np.array([where[int(v)] for v in ids], dtype=np.int64)
     order = np.argsort(pos)
@@ -292,7 +359,8 @@ def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTI
         verts[proj] = _newton_step(V[proj], dc[proj], gc[proj])
         cand = np.flatnonzero(val[:, 1] < eps)
         pts = _newton_step(V[cand], val[cand, 1], gp[cand])
-        state.append(dict(faces=faces, verts=verts, proj=proj, pts=pts, dp=val[cand, 1], n_cand=len(cand), h=h))
+        state.append(dict(faces=faces, verts=verts, proj=proj, pts=pts, dp=val[cand, 1], n_cand=len(cand), h=h,
+                          dc=dc.reshape(resolution, resolution)))
 
     for it in range(1, max(n_project, n_descent)):
         do_p, do_e = it < n_project, it < n_descent
@@ -310,7 +378,7 @@ def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTI
 
 
 def _finish(s, cluster_eps, min_samples, converge_tol) -> PanelMesh:
-    info = dict(n_candidates=s["n_cand"], n_loops=0, n_dropped_components=0, empty=False)
+    info = dict(n_candidates=s["n_cand"], n_loops=0, n_dropped_components=0, empty=False, cell=s["h"])
     faces = s["faces"]
     if len(faces) == 0:
         info["empty"] = True
@@ -325,7 +393,7 @@ def _finish(s, cluster_eps, min_samples, converge_tol) -> PanelMesh:
     ok = s["dp"] < converge_tol
     centres = _cluster_centres(s["pts"][ok], cluster_eps, min_samples)
     info["n_clusters"] = len(centres)
-    verts, faces, loop, pos, centres = snap_to_loop(verts, faces, loop, centres, reach=s["h"])
+    verts, faces, loop, pos, centres = snap_to_loop(verts, faces, loop, centres, reach=s["h"], sdf_grid=s["dc"])
     return PanelMesh(verts, faces, loop, verts[loop[pos]].copy(), pos, centres, info)
 
 
@@ -341,16 +409,18 @@ def _split_at_least(pos: np.ndarray, n_loop: int, k_min: int) -> np.ndarray:
     return pos
 
 
-def mesh_to_panel(mesh: PanelMesh, frame, name: str, fit: bool = True, ccw: bool = True,
+def mesh_to_panel(mesh: PanelMesh, frame, name: str, fit: bool = True, ccw: bool = True, use_centres: bool = True,
                   tol_cm: float = 0.3, rel_tol: float = 0.005, translation=None, rotation=None, label=None):
     """A :class:`sewnb.pattern.Panel` in cm from a mesh (frame from :func:`sewnb.fields.normalize_panel`).
 
     ``fit=True``: one edge per detected edge, fitted to line/circle/quadratic/cubic with
     GarmentCode's relative params (:func:`sewnb.edge_fit.fit_edge`). ``fit=False``: every loop
     vertex becomes a panel vertex joined by lines (a polyline panel; edge labels ``"seg<k>"``
-    name the detected edge). ``ccw=False`` writes the loop clockwise (GarmentCode back panels).
-    The loop starts at the endpoint nearest the frame's origin (GarmentCode puts vertex 0 there).
-    Fewer than 3 detected endpoints are completed by splitting the longest edges.
+    name the detected edge). ``use_centres``: corners are the UDF's endpoint estimates
+    (``mesh.centres``) rather than their loop vertices (exact where the grid cut a dart tip).
+    ``ccw=False`` writes the loop clockwise (GarmentCode back panels). The loop starts at the
+    corner nearest the frame's origin (GarmentCode puts vertex 0 there). Fewer than 3 detected
+    endpoints are completed by splitting the longest edges.
     """
     from .edge_fit import fit_edge
     from .errors import PatternError
@@ -359,28 +429,48 @@ def mesh_to_panel(mesh: PanelMesh, frame, name: str, fit: bool = True, ccw: bool
     if mesh.info.get("empty") or len(mesh.loop) < 3:
         raise PatternError("the field has no interior (empty mesh)", panel=name)
     n = len(mesh.loop)
-    pos = _split_at_least(mesh.endpoint_pos, n, 3)
     pts = np.asarray(frame.to_cm(mesh.vertices[mesh.loop]))
+    corner = {}
+    if use_centres and len(mesh.centres):
+        corner = {int(p): c for p, c in zip(mesh.endpoint_pos, np.asarray(frame.to_cm(mesh.centres)))}
+    pos = _split_at_least(mesh.endpoint_pos, n, 3)
     if not ccw:
         pts = pts[::-1]
+        corner = {(n - 1 - p) % n: c for p, c in corner.items()}
         pos = np.sort((n - 1 - pos) % n)
-    first = int(np.argmin((pts[pos] ** 2).sum(1)))
-    pos = np.roll(pos, -first)
+    verts = np.array([corner.get(int(p), pts[p]) for p in pos])
+    first = int(np.argmin((verts ** 2).sum(1)))
+    pos, verts = np.roll(pos, -first), np.roll(verts, -first, axis=0)
+    # a corner far from its loop vertex (a dart tip the grid did not resolve): loop points of its
+    # two edges closer to that vertex than twice the gap zigzag in the unresolved notch; leave them out
+    gap = np.linalg.norm(verts - pts[pos], axis=1)
+    detached = gap > 2 * mesh.info.get("cell", 0.0) * frame.scale
     K = len(pos)
     kw = dict(translation=np.zeros(3) if translation is None else translation,
               rotation=np.zeros(3) if rotation is None else rotation, label=label)
     if not fit:
-        order = np.concatenate([np.arange(pos[0], pos[0] + n) % n])
-        seg_of = np.searchsorted(np.sort(pos), order, side="right") - 1
-        edges = [Edge(i, (i + 1) % n, "line", (), f"seg{int(seg_of[i]) % K}") for i in range(n)]
-        return Panel(name, pts[order], edges, **kw)
+        order = np.arange(pos[0], pos[0] + n) % n
+        poly = pts[order].copy()
+        at = (pos - pos[0]) % n
+        poly[at] = verts
+        seg_of = np.searchsorted(at, np.arange(n), side="right") - 1
+        edges = [Edge(i, (i + 1) % n, "line", (), f"seg{int(seg_of[i])}") for i in range(n)]
+        return Panel(name, poly, edges, **kw)
     edges = []
     for k in range(K):
         s, e = int(pos[k]), int(pos[(k + 1) % K])
         idx = np.arange(s, (e if e > s else e + n) + 1) % n
-        f = fit_edge(pts[idx], tol=tol_cm, rel_tol=rel_tol)
+        p = pts[idx].copy()
+        keep = np.ones(len(p), bool)
+        for end, kk in ((0, k), (-1, (k + 1) % K)):
+            if detached[kk]:
+                keep &= np.linalg.norm(p - p[end], axis=1) >= 2 * gap[kk]
+        p[0], p[-1] = verts[k], verts[(k + 1) % K]
+        keep[0] = keep[-1] = True
+        p = p[keep]
+        f = fit_edge(p, tol=tol_cm, rel_tol=rel_tol)
         edges.append(Edge(k, (k + 1) % K, f.kind, f.params))
-    return Panel(name, pts[pos], edges, **kw)
+    return Panel(name, verts, edges, **kw)
 
 
 # ----------------------------------------------------------------------------- Eq. 7
