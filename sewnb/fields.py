@@ -414,3 +414,14 @@ def load_cache(path) -> dict:
     """The arrays of a :func:`build_cache` file as a dict (``config`` as its JSON string)."""
     with np.load(path, allow_pickle=False) as z:
         return {k: z[k] for k in z.files}
+
+
+def demo_panel(name: str = "demo_sleeve"):
+    """A curved 50 x 40 cm panel built in code (line, circle, cubic, quadratic edges, CCW) for
+    notebooks and tests when no pattern files are around."""
+    from .pattern import Edge, Panel
+
+    v = np.array([[0.0, 0.0], [50.0, 0.0], [44.0, 32.0], [22.0, 40.0], [4.0, 30.0]])
+    edges = [Edge(0, 1), Edge(1, 2, "circle", (40.0, False, False)),
+             Edge(2, 3, "cubic", ((0.3, 0.15), (0.7, -0.1))), Edge(3, 4, "quadratic", ((0.5, 0.2),)), Edge(4, 0)]
+    return Panel(name, v, edges)

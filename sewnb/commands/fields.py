@@ -1,0 +1,53 @@
+"""``python -m sewnb fields --data DIR --out NPZ``: exact SDF/UDF samples of every panel of a
+GCD-layout folder, cached in one ``.npz`` (written atomically; rerunning with the same settings
+and sources reuses it)."""
+from __future__ import annotations
+
+
+def register(sub):
+    from ..cli import add_json_option
+
+    p = sub.add_parser("fields", help="build the per-dataset SDF/UDF sample cache (.npz)")
+    p.add_argument("--data", required=True, help="folder with rand_*/rand_*_specification.json (or *.json)")
+    p.add_argument("--out", default=None, help="output .npz (default: <cache>/fields_<folder>.npz)")
+    p.add_argument("--n-query", type=int, default=4096, help="query points per panel")
+    p.add_argument("--n-boundary", type=int, default=512, help="encoder boundary points per panel")
+    p.add_argument("--mix", type=float, nargs=3, default=None, metavar=("UNIFORM", "BOUNDARY", "ENDPOINT"),
+                   help="query mix fractions (default 0.25 0.5 0.25)")
+    p.add_argument("--scale", type=float, default=None, help="global cm per normalized unit (default: per panel)")
+    p.add_argument("--limit", type=int, default=None, help="only the first N patterns (sorted)")
+    p.add_argument("--seed", type=int, default=0)
+    add_json_option(p)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from pathlib import Path
+
+    import numpy as np
+
+    from .. import config
+    from ..errors import ConfigError
+    from ..fields import QueryMix, build_cache, spec_files
+    from ..report import emit
+
+    config.setup(args.seed, verbose=False)
+    data = Path(args.data)
+    if not data.is_dir():
+        raise ConfigError(f"--data is not a folder: {data}", file=str(data))
+    files = spec_files(data)[: args.limit] if args.limit else spec_files(data)
+    if not files:
+        raise ConfigError("no *_specification.json or *.json patterns found", file=str(data))
+    if min(args.n_query, args.n_boundary) < 1:
+        raise ConfigError("--n-query and --n-boundary must be >= 1")
+    mix = QueryMix(*args.mix) if args.mix else QueryMix()
+    out = Path(args.out) if args.out else config.cache_dir() / f"fields_{data.name}.npz"
+    c = build_cache(files, out, n_boundary=args.n_boundary, n_query=args.n_query, mix=mix, seed=args.seed,
+                    scale=args.scale)
+    scale = c["frame"][:, 2]
+    rows = [dict(patterns=len(files), panels=int(len(c["panel"])), n_query=int(c["query"].shape[1]),
+                 inside_fraction=float((c["sdf"] < 0).mean()), scale_min_cm=float(scale.min()),
+                 scale_median_cm=float(np.median(scale)), scale_max_cm=float(scale.max()),
+                 max_endpoints=int(c["n_endpoints"].max()))]
+    emit(rows, title=f"fields cache {out}", json_path=args.json)
+    return 0
