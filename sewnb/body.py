@@ -433,14 +433,20 @@ class MeshBody:
     def bounds(self, margin: float = 5.0) -> np.ndarray:
         return self.trimesh.bounds + np.array([[-margin], [margin]])
 
-    def sdf_numpy(self, p: np.ndarray, n_samples: int = 400_000) -> np.ndarray:
+    def sdf_numpy(self, p: np.ndarray, n_samples: int = 400_000, band: float = 4.0) -> np.ndarray:
+        """Distance to dense surface samples, signed by the nearest sample's normal. Within
+        ``band`` cm a dense KD-tree; farther a coarse one (a KD-tree query far from a surface
+        sampled this densely is pathologically slow)."""
         from scipy.spatial import cKDTree
-        import trimesh
 
-        rng = np.random.default_rng(0)
-        pts, fid = trimesh.sample.sample_surface(self.trimesh, n_samples, seed=rng)
-        nrm = self.trimesh.face_normals[fid]
-        d, j = cKDTree(pts).query(np.asarray(p), workers=-1)
+        p = np.asarray(p, np.float64)
+        pts, nrm = surface_samples(self.trimesh, n_samples, seed=0)
+        d, j = cKDTree(pts).query(p, distance_upper_bound=band)
+        far = ~np.isfinite(d)
+        if far.any():
+            step = max(1, n_samples // 20_000)
+            d[far], jf = cKDTree(pts[::step]).query(p[far])
+            j[far] = jf * step
         sign = np.sign(((p - pts[j]) * nrm[j]).sum(1))
         sign[sign == 0] = 1
         return (d * sign).astype(np.float32)

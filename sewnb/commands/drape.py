@@ -1,0 +1,86 @@
+"""``python -m sewnb drape --data DIR``: drape every pattern of a GCD-layout folder in parallel,
+write the draped meshes and the draping-success report (per failure kind)."""
+from __future__ import annotations
+
+
+def register(sub):
+    from ..cli import add_json_option
+
+    p = sub.add_parser("drape", help="drape a folder of GarmentCode specs; report the draping success rate")
+    p.add_argument("--data", required=True, help="folder with rand_*/rand_*_specification.json (or *.json)")
+    p.add_argument("--out", default=None, help="write <name>/<name>_sim.ply meshes here")
+    p.add_argument("--workers", type=int, default=1, help="parallel processes")
+    p.add_argument("--limit", type=int, default=None, help="only the first N patterns (sorted)")
+    p.add_argument("--resolution", type=float, default=2.0, help="triangle size, cm")
+    p.add_argument("--max-frames", type=int, default=None)
+    p.add_argument("--body", default=None, help="mean_all (default), a measurements YAML or an OBJ body")
+    p.add_argument("--quiet", action="store_true", help="print only the summary")
+    add_json_option(p)
+    p.set_defaults(func=run)
+
+
+def find_specs(data):
+    from pathlib import Path
+
+    from ..errors import ConfigError
+
+    d = Path(data)
+    if d.is_file():
+        return [d]
+    if not d.is_dir():
+        raise ConfigError(f"--data is not a folder: {d}", file=str(d))
+    specs = sorted(d.glob("*/*_specification.json")) or sorted(d.glob("*_specification.json")) or sorted(d.glob("*.json"))
+    if not specs:
+        raise ConfigError("no *_specification.json or *.json patterns found", file=str(d))
+    return specs
+
+
+def _work(job):
+    import os
+
+    os.environ.setdefault("SEWNB_THREADS", "1")
+    import torch
+
+    torch.set_num_threads(1)
+    from ..body import load_body
+    from ..drape import DrapeConfig
+    from ..dsr import drape_file
+
+    path, body_spec, cfg_kw, out = job
+    return drape_file(path, load_body(body_spec), DrapeConfig(**cfg_kw), out)
+
+
+def run(args) -> int:
+    import multiprocessing as mp
+
+    from tqdm.auto import tqdm
+
+    from .. import config
+    from ..body import load_body
+    from ..dsr import summarize
+    from ..report import emit
+
+    config.setup(0, verbose=False)
+    specs = find_specs(args.data)[: args.limit]
+    load_body(args.body).grid(1.0)  # build and cache the SDF grid once, before the workers
+    cfg_kw = {"resolution": args.resolution}
+    if args.max_frames:
+        cfg_kw["max_frames"] = args.max_frames
+    jobs = [(str(s), args.body, cfg_kw, args.out) for s in specs]
+    if args.workers > 1:
+        with mp.get_context("spawn").Pool(args.workers) as pool:
+            rows = list(tqdm(pool.imap(_work, jobs), total=len(jobs), desc="drape"))
+    else:
+        rows = [_work(j) for j in tqdm(jobs, desc="drape")]
+    table = [{"name": r["name"], "panels": r.get("panels", -1), "vertices": r.get("vertices", 0),
+              "frames": r.get("frames", 0), "seconds": r.get("seconds", 0.0),
+              "body_edges": r.get("body_edges", -1), "self_edges": r.get("self_edges", -1),
+              "seam_gap": round(float(r.get("seam_gap_max", float("nan"))), 3),
+              "failures": ",".join(r.get("failures", [])) or "-"} for r in rows]
+    s = summarize(rows)
+    if not args.quiet:
+        emit(table, title=f"drape: {args.data}")
+    emit([{"metric": k, "value": v} for k, v in s.items()], title="draping success rate (DSR)",
+         json_path=args.json, key="metric",
+         extra={f"sample/{t['name']}/{k}": t[k] for t in table for k in ("failures", "seconds")})
+    return 0

@@ -1,0 +1,458 @@
+"""Differentiable cloth drape: projective dynamics to static equilibrium, implicit gradients.
+
+Cloth model (cm, g, s), rest shape = the 2D panels (:class:`sewnb.panel_mesh.GarmentMesh`):
+
+* stretching, co-rotational / as-rigid-as-possible per triangle
+  ``E_s = k_s sum_t A_t ||F_t - R_t||^2`` with ``F_t = Ds Dm^-1`` (3x2 deformation gradient of
+  the 2D rest triangle) and ``R_t`` its polar rotation (Bouaziz et al. 2014);
+* bending ``E_b = k_b sum_i |(L x)_i|^2 / A_i`` with the cotangent Laplacian of the rest mesh;
+* seams: ``E_seam = k_seam sum_c |x_i - (1 - t) x_j - t x_k - g_c|^2`` where the target gap
+  ``g_c`` shrinks to zero while the garment closes (GarmentCode-style sewing);
+* gravity, attachments (``lower_interface`` / ``strapless_top`` vertices held at their height
+  by springs while the garment settles), body collision at a thickness ``eps`` against an SDF
+  grid with Coulomb friction.
+
+Solver: projective dynamics (Liu et al. 2013) with implicit Euler frames: per frame a few
+local (polar projections) / global (one prefactored sparse solve per axis) iterations, then
+collision projection ``x <- x + (eps - d) n`` with friction. A frame counts as static when
+fewer than 1.5 % of vertices move more than 0.03 cm (GarmentCodeData's criterion).
+
+Gradients w.r.t. the rest 2D vertices: the drape's end state is an equilibrium of the torch
+energy :func:`energy` (with the collision as a penalty ``k_c max(eps - d, 0)^3`` and lagged
+friction anchors); :func:`equilibrium` polishes it with L-BFGS and its backward is implicit
+differentiation ``dL/dX = -(d^2E/dX dx) H^-1 dL/dx`` (CG on Hessian-vector products).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+import torch
+
+from .errors import SewnbError
+
+
+class DrapeDiverged(SewnbError):
+    """The simulation produced non-finite or exploding positions."""
+
+
+@dataclass
+class DrapeConfig:
+    resolution: float = 2.0    # cm, panel triangulation
+    density: float = 0.02      # g / cm^2 (200 g/m^2)
+    stretch: float = 5.0e4     # k_s, g / s^2 (softer than real cloth: PD converges in few iterations)
+    bend: float = 300.0        # k_b, g cm^2 / s^2
+    seam: float = 5.0e5        # k_seam per constraint, g / s^2
+    attach: float = 2.0e4      # attachment spring, g / s^2
+    gravity: float = 981.0     # cm / s^2
+    dt: float = 1 / 30         # s per frame
+    damping: float = 0.5       # fraction of velocity removed per frame (quasi-static settling)
+    iterations: int = 5        # local/global iterations per frame
+    thickness: float = 0.4     # cm, collision offset eps
+    friction: float = 0.5      # Coulomb coefficient
+    close_speed: float = 1.5   # cm per frame, seam closing
+    max_step: float = 2.0      # cm, displacement cap per frame
+    min_close_frames: int = 15
+    max_frames: int = 400
+    static_move: float = 0.03  # cm per 1/30 s (GarmentCodeData: per frame), scaled by dt
+    static_fraction: float = 0.015
+    static_frames: int = 3
+    collision_penalty: float = 1.0e5  # k_c of the differentiable energy
+
+
+# --------------------------------------------------------------------------- rest quantities
+def rest_terms(rest2d: torch.Tensor, faces: torch.Tensor):
+    """Per-triangle ``B`` (T, 3, 2) with ``F = [x0 x1 x2] B``, rest areas (T,), and the
+    cotangent weights (T, 3) of the edge opposite each corner."""
+    p = rest2d[faces]  # (T,3,2)
+    d1, d2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    Dm = torch.stack([d1, d2], -1)  # (T,2,2) columns
+    det = Dm[:, 0, 0] * Dm[:, 1, 1] - Dm[:, 0, 1] * Dm[:, 1, 0]
+    inv = torch.stack([torch.stack([Dm[:, 1, 1], -Dm[:, 0, 1]], -1),
+                       torch.stack([-Dm[:, 1, 0], Dm[:, 0, 0]], -1)], -2) / det[:, None, None]
+    S = torch.tensor([[-1.0, -1.0], [1.0, 0.0], [0.0, 1.0]], dtype=rest2d.dtype)
+    B = S @ inv  # (T,3,2)
+    area = 0.5 * det.abs()
+    cot = []
+    for k in range(3):
+        a, b = p[:, (k + 1) % 3] - p[:, k], p[:, (k + 2) % 3] - p[:, k]
+        cross = (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]).abs()
+        cot.append((a * b).sum(-1) / cross.clamp_min(1e-12))
+    return B, area, torch.stack(cot, -1)
+
+
+def vertex_areas(area: torch.Tensor, faces: torch.Tensor, n: int) -> torch.Tensor:
+    return torch.zeros(n, dtype=area.dtype).index_add_(0, faces.reshape(-1), (area / 3).repeat_interleave(3))
+
+
+def laplacian_apply(x: torch.Tensor, faces: torch.Tensor, cot: torch.Tensor) -> torch.Tensor:
+    """``(L x)_i = sum_j w_ij (x_i - x_j) / 2`` with cotangent weights (rest mesh)."""
+    out = torch.zeros_like(x)
+    for k in range(3):
+        i, j = faces[:, (k + 1) % 3], faces[:, (k + 2) % 3]
+        w = 0.5 * cot[:, k : k + 1]
+        d = w * (x[i] - x[j])
+        out = out.index_add(0, i, d).index_add(0, j, -d)
+    return out
+
+
+def polar_rotation(F: np.ndarray) -> np.ndarray:
+    """Closest rotation-like 3x2 (orthonormal columns) to each F (T, 3, 2)."""
+    C = np.einsum("tki,tkj->tij", F, F)
+    det = C[:, 0, 0] * C[:, 1, 1] - C[:, 0, 1] ** 2
+    sd = np.sqrt(np.maximum(det, 0))
+    tr = C[:, 0, 0] + C[:, 1, 1]
+    s = np.sqrt(np.maximum(tr + 2 * sd, 1e-30))
+    sq = (C + sd[:, None, None] * np.eye(2)) / s[:, None, None]  # sqrt(C)
+    dsq = sq[:, 0, 0] * sq[:, 1, 1] - sq[:, 0, 1] ** 2
+    ok = dsq > 1e-10
+    inv = np.empty_like(sq)
+    inv[:, 0, 0], inv[:, 1, 1] = sq[:, 1, 1], sq[:, 0, 0]
+    inv[:, 0, 1] = inv[:, 1, 0] = -sq[:, 0, 1]
+    inv /= np.where(ok, dsq, 1.0)[:, None, None]
+    R = F @ inv
+    if not ok.all():
+        bad = ~ok
+        U, _, Vt = np.linalg.svd(F[bad] + 1e-9 * np.random.default_rng(0).standard_normal(F[bad].shape),
+                                 full_matrices=False)
+        R[bad] = U @ Vt
+    return R
+
+
+# --------------------------------------------------------------------------- the solver
+@dataclass
+class DrapeResult:
+    x: np.ndarray               # (V, 3) final positions (unwelded)
+    frames: int
+    static: bool
+    diverged: bool
+    seconds: float
+    seam_gap_max: float
+    moving_fraction: float
+    history: list               # per frame: moving fraction
+    anchors: np.ndarray         # (V,) bool: vertices in contact at the end (lagged friction)
+
+    def summary(self) -> dict:
+        d = {k: v for k, v in asdict(self).items() if k not in ("x", "history", "anchors")}
+        return d
+
+
+def _factorize(M):
+    lu = spla.splu(M.tocsc(), permc_spec="MMD_ATA")
+    return lambda rhs: lu.solve(np.ascontiguousarray(rhs))
+
+
+class ClothSolver:
+    """Projective-dynamics drape of a :class:`GarmentMesh` against an :class:`SDFGrid`."""
+
+    def __init__(self, gm, sdf_grid, cfg: DrapeConfig | None = None):
+        self.gm, self.grid, self.cfg = gm, sdf_grid, cfg or DrapeConfig()
+        c = self.cfg
+        V = gm.n_vertices
+        f = torch.as_tensor(gm.faces, dtype=torch.long)
+        B, area, cot = (t.numpy() for t in rest_terms(torch.as_tensor(gm.rest2d, dtype=torch.float64), f))
+        if not np.isfinite(B).all() or (area <= 1e-9).any():
+            raise SewnbError("degenerate rest triangle in the garment mesh")
+        self.B, self.area = B, area
+        self.mass = c.density * vertex_areas(torch.as_tensor(area), f, V).numpy()
+        F = gm.faces
+        # stretching: sum_t k_s A_t S_t^T B_t B_t^T S_t
+        Kt = c.stretch * area[:, None, None] * np.einsum("tai,tbi->tab", B, B)
+        rows = np.repeat(F, 3, axis=1).reshape(-1)
+        cols = np.tile(F, (1, 3)).reshape(-1)
+        K = sp.coo_matrix((Kt.reshape(-1), (rows, cols)), shape=(V, V)).tocsr()
+        # bending: k_b L^T diag(1/A) L, cotangent L
+        Lr, Lc, Lv = [], [], []
+        for k in range(3):
+            i, j = F[:, (k + 1) % 3], F[:, (k + 2) % 3]
+            w = 0.5 * cot[:, k]
+            Lr += [i, j, i, j]
+            Lc += [i, j, j, i]
+            Lv += [w, w, -w, -w]
+        L = sp.coo_matrix((np.concatenate(Lv), (np.concatenate(Lr), np.concatenate(Lc))), shape=(V, V)).tocsr()
+        Av = np.maximum(self.mass / c.density, 1e-6)
+        K = K + c.bend * (L.T @ sp.diags(1 / Av) @ L)
+        # seams
+        S = len(gm.seams)
+        if S:
+            i, j, k = gm.seams.T
+            t = gm.seam_t
+            A = sp.coo_matrix((np.concatenate([np.ones(S), -(1 - t), -t]),
+                               (np.tile(np.arange(S), 3), np.concatenate([i, j, k]))), shape=(S, V)).tocsr()
+        else:
+            A = sp.csr_matrix((0, V))
+        self.A = A
+        # closing phase: each seam side is pulled to its own target (towards a meeting point
+        # outside the body), rows Ca (vertex i) and Cb ((1 - t) x_j + t x_k)
+        if S:
+            self.Ca = sp.coo_matrix((np.ones(S), (np.arange(S), i)), shape=(S, V)).tocsr()
+            self.Cb = sp.coo_matrix((np.concatenate([1 - t, t]), (np.tile(np.arange(S), 2), np.concatenate([j, k]))),
+                                    shape=(S, V)).tocsr()
+        else:
+            self.Ca = self.Cb = sp.csr_matrix((0, V))
+        K_close = K + c.seam * (self.Ca.T @ self.Ca + self.Cb.T @ self.Cb)
+        K = K + c.seam * (A.T @ A)
+        self.att = gm.attach.astype(float) * c.attach
+        base = sp.diags(self.mass / c.dt**2) + sp.diags(self.att)
+        self.solve = _factorize(base + K)
+        self.solve_close = _factorize(base + K_close)
+        self.F = F
+        self._wB = c.stretch * area[:, None, None] * B
+        T = len(F)
+        self._scatter = sp.csr_matrix((np.ones(3 * T), (F.reshape(-1), np.arange(3 * T))), shape=(V, 3 * T))
+
+    def _rhs_stretch(self, x):
+        """Local step: polar rotations R_t of F_t, and sum_t k_s A_t S_t^T B_t R_t^T."""
+        B = self.B
+        xf = x[self.F]  # (T,3,3)
+        Fd = xf[:, 0, :, None] * B[:, 0, None, :] + xf[:, 1, :, None] * B[:, 1, None, :] + xf[:, 2, :, None] * B[:, 2, None, :]
+        R = polar_rotation(Fd)  # (T,3,2)
+        contrib = self._wB[:, :, None, 0] * R[:, None, :, 0] + self._wB[:, :, None, 1] * R[:, None, :, 1]  # (T,3v,3k)
+        return self._scatter @ contrib.reshape(-1, 3)
+
+    def _collide(self, x, x_start, d_start=None, friction=None):
+        """Collision response: displacement capped at ``max_step`` per frame; a vertex that
+        crossed the surface during the frame goes back along its path to the crossing
+        (continuous collision, no tunnelling through thin limbs); vertices closer than eps
+        are projected out along the SDF normal, with Coulomb friction on the tangential
+        displacement of the frame."""
+        c = self.cfg
+        mu = c.friction if friction is None else friction
+        step = x - x_start
+        ln = np.linalg.norm(step, axis=1, keepdims=True)
+        x = x_start + step * np.minimum(1.0, c.max_step / np.maximum(ln, 1e-12))
+        d, n = self.grid.query(x)
+        hit = d < c.thickness
+        if d_start is not None:
+            cross = hit & (d_start >= c.thickness) & (d < 0)
+            if cross.any():
+                t = np.clip((d_start[cross] - c.thickness) / np.maximum(d_start[cross] - d[cross], 1e-9), 0, 1)
+                x[cross] = x_start[cross] + t[:, None] * (x[cross] - x_start[cross])
+                d[cross], n[cross] = self.grid.query(x[cross])
+        if hit.any():
+            nh = n[hit] / np.maximum(np.linalg.norm(n[hit], axis=1, keepdims=True), 1e-9)
+            pen = np.maximum(c.thickness - d[hit], 0.0)
+            xh = x[hit] + pen[:, None] * nh
+            dx = xh - x_start[hit]
+            tang = dx - (dx * nh).sum(1, keepdims=True) * nh
+            tl = np.linalg.norm(tang, axis=1)
+            scale = np.where(tl <= mu * pen, 1.0, mu * pen / np.maximum(tl, 1e-12))
+            x[hit] = xh - scale[:, None] * tang
+        return x, hit
+
+    def meeting_points(self, pa, pb, clearance: float = 2.0):
+        """Where the two sides of each seam row meet: their midpoint, pushed out of the body
+        to ``clearance`` cm along the SDF gradient (seams close around limbs, not through)."""
+        m = 0.5 * (pa + pb)
+        for _ in range(4):
+            d, n = self.grid.query(m)
+            n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-9)
+            m = m + np.maximum(clearance - d, 0)[:, None] * n
+        return m
+
+    def push_out(self, x):
+        """Move vertices that start inside the body (or closer than eps) out along the normal."""
+        for _ in range(3):
+            x, _ = self._collide(x, x)
+        return x
+
+    def run(self, x0=None, progress=False, callback=None) -> DrapeResult:
+        """Simulate to static (or ``max_frames``); ``callback(frame, x)`` sees every frame."""
+        from tqdm.auto import tqdm
+
+        c, gm = self.cfg, self.gm
+        t0 = time.time()
+        x = self.push_out(np.array(gm.x0 if x0 is None else x0, dtype=np.float64))
+        v = np.zeros_like(x)
+        pa, pb = self.Ca @ x, self.Cb @ x
+        meet = self.meeting_points(pa, pb)
+        dist = np.maximum(np.linalg.norm(pa - meet, axis=1), np.linalg.norm(pb - meet, axis=1))
+        close = max(c.min_close_frames, int(np.ceil(dist.max(initial=0) / c.close_speed)))
+        y_att = x[:, 1].copy()
+        mh = (self.mass / c.dt**2)[:, None]
+        hist, static_run, static = [], 0, False
+        frames = 0
+        bar = tqdm(total=c.max_frames, disable=not progress, desc="drape", leave=False)
+        for frame in range(c.max_frames):
+            frames = frame + 1
+            s = max(0.0, 1.0 - (frame + 1) / close)
+            g = c.gravity * float(np.clip((frame - close) / 10.0 + 1.0, 0.0, 1.0))
+            y = x + c.dt * v
+            y[:, 1] -= c.dt**2 * g
+            closing = frame < close
+            if closing:  # both sides travel to the meeting point, no gravity, no friction
+                ta, tb = meet + s * (pa - meet), meet + s * (pb - meet)
+                rhs_fixed = mh * y + c.seam * (self.Ca.T @ ta + self.Cb.T @ tb)
+                solve, mu = self.solve_close, 0.0
+            else:
+                rhs_fixed = mh * y
+                solve, mu = self.solve, c.friction
+            d_start = self.grid.query(x, with_grad=False)
+            xn = y.copy()
+            for _ in range(c.iterations):
+                att = xn.copy()
+                att[:, 1] = y_att
+                rhs = rhs_fixed + self._rhs_stretch(xn) + self.att[:, None] * att
+                xn = solve(rhs)
+                xn, hit = self._collide(xn, x, d_start, mu)
+            if not np.isfinite(xn).all() or np.abs(xn).max() > 1e4:
+                bar.close()
+                return DrapeResult(x, frames, False, True, time.time() - t0, float("nan"), 1.0, hist, hit)
+            move = np.linalg.norm(xn - x, axis=1)
+            frac = float((move > c.static_move * c.dt * 30.0).mean())
+            hist.append(frac)
+            v = (xn - x) / c.dt * (1.0 - c.damping)
+            x = xn
+            bar.update(1)
+            if callback is not None:
+                callback(frame, x)
+            if g == c.gravity and not closing:
+                static_run = static_run + 1 if frac < c.static_fraction else 0
+                if static_run >= c.static_frames:
+                    static = True
+                    break
+        bar.close()
+        gap = np.linalg.norm(self.A @ x, axis=1).max(initial=0.0)
+        return DrapeResult(x, frames, static, False, time.time() - t0, float(gap), hist[-1] if hist else 0.0, hist, hit)
+
+
+def drape(gm, body=None, cfg: DrapeConfig | None = None, progress=False) -> DrapeResult:
+    """Drape a :class:`GarmentMesh` on ``body`` (default: the mean_all parametric body)."""
+    from .body import load_body
+
+    body = load_body() if body is None else body
+    return ClothSolver(gm, body.grid(1.0), cfg).run(progress=progress)
+
+
+def drape_pattern(pattern, body=None, cfg: DrapeConfig | None = None, progress=False):
+    """Triangulate ``pattern`` at ``cfg.resolution`` and drape it; returns (GarmentMesh, DrapeResult)."""
+    from .panel_mesh import garment_mesh
+
+    cfg = cfg or DrapeConfig()
+    gm = garment_mesh(pattern, cfg.resolution)
+    return gm, drape(gm, body, cfg, progress)
+
+
+# --------------------------------------------------------------------------- differentiable energy
+class EnergyModel:
+    """Torch energy of the drape (the same terms as the solver; collision as a penalty)."""
+
+    def __init__(self, gm, sdf_grid, cfg: DrapeConfig | None = None, anchors=None, anchor_pos=None,
+                 attach_y=None, dtype=torch.float64):
+        self.cfg = cfg or DrapeConfig()
+        self.grid = sdf_grid
+        self.dtype = dtype
+        self.faces = torch.as_tensor(gm.faces, dtype=torch.long)
+        self.seams = torch.as_tensor(gm.seams, dtype=torch.long)
+        self.seam_t = torch.as_tensor(gm.seam_t, dtype=dtype)
+        self.attach = torch.as_tensor(gm.attach, dtype=torch.bool)
+        self.attach_y = None if attach_y is None else torch.as_tensor(attach_y, dtype=dtype)
+        self.anchors = None if anchors is None else torch.as_tensor(anchors, dtype=torch.bool)
+        self.anchor_pos = None if anchor_pos is None else torch.as_tensor(anchor_pos, dtype=dtype)
+        self.n = gm.n_vertices
+
+    def __call__(self, x: torch.Tensor, rest2d: torch.Tensor) -> torch.Tensor:
+        c = self.cfg
+        B, area, cot = rest_terms(rest2d, self.faces)
+        Fd = torch.einsum("tvk,tvi->tki", x[self.faces], B)
+        C = Fd.transpose(1, 2) @ Fd
+        det = (C[:, 0, 0] * C[:, 1, 1] - C[:, 0, 1] ** 2).clamp_min(1e-20)
+        sd = det.sqrt()
+        s = (C[:, 0, 0] + C[:, 1, 1] + 2 * sd).sqrt()
+        # ||F - R||^2 = tr(C) - 2 tr(sqrt C) + 2, tr(sqrt C) = s
+        e_s = c.stretch * (area * (C[:, 0, 0] + C[:, 1, 1] - 2 * s + 2)).sum()
+        Av = vertex_areas(area, self.faces, self.n)
+        Lx = laplacian_apply(x, self.faces, cot)
+        e_b = c.bend * ((Lx**2).sum(-1) / Av.clamp_min(1e-9)).sum()
+        i, j, k = self.seams.T
+        t = self.seam_t[:, None]
+        e_seam = c.seam * ((x[i] - (1 - t) * x[j] - t * x[k]) ** 2).sum()
+        mass = c.density * Av
+        e_g = c.gravity * (mass * x[:, 1]).sum()
+        d = self.grid.query_torch(x)
+        e_c = c.collision_penalty * (torch.relu(c.thickness - d) ** 3).sum()
+        e = e_s + e_b + e_seam + e_g + e_c
+        if self.attach_y is not None and self.attach.any():
+            e = e + 0.5 * c.attach * ((x[self.attach, 1] - self.attach_y[self.attach]) ** 2).sum()
+        if self.anchors is not None and self.anchors.any():
+            e = e + 0.5 * c.attach * ((x[self.anchors] - self.anchor_pos[self.anchors]) ** 2).sum()
+        return e
+
+
+def minimize(model: EnergyModel, x0: torch.Tensor, rest2d: torch.Tensor, max_iter: int = 500, tol: float = 1e-7):
+    """L-BFGS (strong Wolfe) on the energy from ``x0``; returns x* (no graph)."""
+    x = x0.detach().clone().to(model.dtype).requires_grad_(True)
+    X = rest2d.detach().to(model.dtype)
+    opt = torch.optim.LBFGS([x], lr=1.0, max_iter=max_iter, tolerance_grad=tol, tolerance_change=1e-14,
+                            history_size=50, line_search_fn="strong_wolfe")
+
+    def closure():
+        opt.zero_grad()
+        e = model(x, X)
+        e.backward()
+        return e
+
+    opt.step(closure)
+    out = x.detach()
+    if not torch.isfinite(out).all():
+        raise DrapeDiverged("energy minimisation produced non-finite positions")
+    return out
+
+
+def conjugate_gradient(hvp, b, iters: int = 500, tol: float = 1e-10, reg: float = 0.0):
+    x = torch.zeros_like(b)
+    r = b.clone()
+    p = r.clone()
+    rr = (r * r).sum()
+    b2 = rr.clamp_min(1e-300)
+    for _ in range(iters):
+        Ap = hvp(p) + reg * p
+        alpha = rr / (p * Ap).sum()
+        x = x + alpha * p
+        r = r - alpha * Ap
+        rr_new = (r * r).sum()
+        if rr_new / b2 < tol**2:
+            break
+        p = r + (rr_new / rr) * p
+        rr = rr_new
+    return x
+
+
+class _Equilibrium(torch.autograd.Function):
+    @staticmethod
+    def forward(ctx, rest2d, x_star, model, reg):
+        ctx.model, ctx.reg = model, reg
+        ctx.save_for_backward(rest2d.detach(), x_star.detach())
+        return x_star.detach().clone()
+
+    @staticmethod
+    def backward(ctx, g):
+        rest2d, x_star = ctx.saved_tensors
+        with torch.enable_grad():
+            x = x_star.clone().requires_grad_(True)
+            X = rest2d.clone().requires_grad_(True)
+            (gx,) = torch.autograd.grad(ctx.model(x, X), x, create_graph=True)
+            hvp = lambda v: torch.autograd.grad(gx, x, v, retain_graph=True)[0]  # noqa: E731
+            w = conjugate_gradient(hvp, g.to(x.dtype), reg=ctx.reg)
+            (gX,) = torch.autograd.grad(gx, X, w)
+        gX = -gX
+        if not torch.isfinite(gX).all():
+            raise DrapeDiverged("non-finite implicit gradient (singular Hessian at the equilibrium?)")
+        return gX.to(rest2d.dtype), None, None, None
+
+
+def equilibrium(model: EnergyModel, rest2d: torch.Tensor, x_init, max_iter: int = 500, tol: float = 1e-7,
+                reg: float = 0.0) -> torch.Tensor:
+    """x*(rest2d) = argmin_x E(x; rest2d) from ``x_init``, differentiable in ``rest2d`` by
+    implicit differentiation at the equilibrium (``reg`` adds a Tikhonov term to the Hessian)."""
+    x_star = minimize(model, torch.as_tensor(x_init, dtype=model.dtype), rest2d, max_iter, tol)
+    return _Equilibrium.apply(rest2d, x_star, model, reg)
+
+
+def energy_model_for(result: DrapeResult, gm, sdf_grid, cfg: DrapeConfig | None = None) -> EnergyModel:
+    """The energy whose minimiser the drape ``result`` approximates: attachments at their
+    starting heights, contact vertices anchored where they came to rest (lagged friction)."""
+    return EnergyModel(gm, sdf_grid, cfg, anchors=result.anchors, anchor_pos=result.x, attach_y=gm.x0[:, 1])

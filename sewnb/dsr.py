@@ -1,0 +1,160 @@
+"""Draping success rate (DSR): GarmentCodeData's failure kinds, scaled to the mesh resolution.
+
+GarmentCodeData (DESIGN.md section 6) fails a sample when loading/stitching/triangulation fails,
+the run crashes, it is not static after its frame budget (static: < 1.5 % of vertices move more
+than 0.03 cm per frame), more than 35 cloth edges cross the body, or more than 300 cloth edges
+pierce non-adjacent cloth triangles - counts at its ~1 cm triangulation. Edge counts grow as
+``(1 cm / h)^2`` with the resolution h, so the thresholds here are ``35 (1/h)^2`` and
+``300 (1/h)^2``. sewnb adds ``seams_open`` (a seam gap above 1 cm after the solve; the drape
+keeps seams as stiff constraints, so an open seam is a failure, not a weld artefact).
+Every kind is reported separately; a sample succeeds only if it has none.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+KINDS = ("build", "diverged", "not_static", "body_penetration", "self_intersection", "seams_open")
+
+
+@dataclass
+class Thresholds:
+    resolution: float = 2.0
+    body_edges_1cm: float = 35.0
+    self_edges_1cm: float = 300.0
+    seam_gap: float = 1.0       # cm
+    inside_tol: float = 0.1     # cm below the body surface counts as inside
+
+    @property
+    def body_edges(self) -> float:
+        return self.body_edges_1cm / self.resolution**2
+
+    @property
+    def self_edges(self) -> float:
+        return self.self_edges_1cm / self.resolution**2
+
+
+def mesh_edges(faces: np.ndarray) -> np.ndarray:
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    return np.unique(np.sort(e, 1), axis=0)
+
+
+def body_crossings(v: np.ndarray, faces: np.ndarray, sdf_grid, tol: float = 0.1) -> int:
+    """Cloth edges with an endpoint, quarter or midpoint inside the body (SDF < -tol)."""
+    e = mesh_edges(faces)
+    a, b = v[e[:, 0]], v[e[:, 1]]
+    inside = np.zeros(len(e), bool)
+    for t in (0.0, 0.25, 0.5, 0.75, 1.0):
+        inside |= sdf_grid.query(a + t * (b - a), with_grad=False) < -tol
+    return int(inside.sum())
+
+
+def self_intersections(v: np.ndarray, faces: np.ndarray) -> int:
+    """Cloth edges that pierce a cloth triangle not sharing a vertex with them (ray casting)."""
+    import trimesh
+
+    mesh = trimesh.Trimesh(v, faces, process=False)
+    try:
+        from trimesh.ray.ray_pyembree import RayMeshIntersector
+        ray = RayMeshIntersector(mesh)
+    except Exception:  # noqa: BLE001
+        ray = trimesh.ray.ray_triangle.RayMeshIntersector(mesh)
+    e = mesh_edges(faces)
+    o, d = v[e[:, 0]], v[e[:, 1]] - v[e[:, 0]]
+    length = np.linalg.norm(d, axis=1)
+    ok = length > 1e-9
+    e, o, d, length = e[ok], o[ok], d[ok] / length[ok, None], length[ok]
+    tri, rid, loc = ray.intersects_id(o, d, multiple_hits=True, return_locations=True)
+    if len(tri) == 0:
+        return 0
+    dist = ((loc - o[rid]) * d[rid]).sum(1)
+    f = faces[tri]
+    adjacent = (f == e[rid, 0:1]).any(1) | (f == e[rid, 1:2]).any(1)
+    hit = ~adjacent & (dist > 1e-6) & (dist < length[rid] - 1e-6)
+    return int(len(np.unique(rid[hit])))
+
+
+def check(gm, result, sdf_grid, th: Thresholds | None = None) -> dict:
+    """Failure counts and kinds of one drape (``result`` from :mod:`sewnb.drape`)."""
+    th = th or Thresholds(resolution=gm.resolution)
+    row = {"vertices": gm.n_vertices, "frames": result.frames, "seconds": round(result.seconds, 2),
+           "moving_fraction": result.moving_fraction, "seam_gap_max": result.seam_gap_max}
+    kinds = []
+    if result.diverged or not np.isfinite(result.x).all():
+        kinds.append("diverged")
+        row.update(body_edges=-1, self_edges=-1)
+        row["failures"] = kinds
+        return row
+    if not result.static:
+        kinds.append("not_static")
+    v, f, _ = gm.welded(result.x)
+    row["body_edges"] = body_crossings(v, f, sdf_grid, th.inside_tol)
+    row["self_edges"] = self_intersections(v, f)
+    if row["body_edges"] > th.body_edges:
+        kinds.append("body_penetration")
+    if row["self_edges"] > th.self_edges:
+        kinds.append("self_intersection")
+    if result.seam_gap_max > th.seam_gap:
+        kinds.append("seams_open")
+    row["failures"] = kinds
+    return row
+
+
+def drape_file(path, body=None, cfg=None, out_dir=None) -> dict:
+    """Load, triangulate, drape and check one GarmentCode spec; never raises for bad input
+    (a build failure is a failed sample). Writes the welded mesh to ``out_dir`` if given."""
+    from pathlib import Path
+
+    from .drape import ClothSolver, DrapeConfig
+    from .errors import SewnbError
+    from .panel_mesh import garment_mesh
+    from .pattern import load_pattern
+
+    cfg = cfg or DrapeConfig()
+    path = Path(path)
+    name = path.parent.name if path.name.endswith("_specification.json") else path.stem
+    row = {"name": name}
+    t0 = time.time()
+    try:
+        pattern = load_pattern(path)
+        gm = garment_mesh(pattern, cfg.resolution)
+    except (SewnbError, ValueError, KeyError, IndexError) as e:
+        row.update(panels=-1, failures=["build"], error=str(e)[:200], seconds=round(time.time() - t0, 2))
+        return row
+    from .body import load_body
+
+    body = load_body() if body is None else body
+    grid = body.grid(1.0)
+    try:
+        result = ClothSolver(gm, grid, cfg).run()
+    except SewnbError as e:
+        row.update(panels=pattern.n_panels, failures=["diverged"], error=str(e)[:200])
+        return row
+    row["panels"] = pattern.n_panels
+    row.update(check(gm, result, grid, Thresholds(resolution=cfg.resolution)))
+    if out_dir is not None and "diverged" not in row["failures"]:
+        import trimesh
+
+        v, f, _ = gm.welded(result.x)
+        d = Path(out_dir) / name
+        d.mkdir(parents=True, exist_ok=True)
+        from .io_utils import atomic_write_bytes
+
+        atomic_write_bytes(d / f"{name}_sim.ply", trimesh.Trimesh(v, f, process=False).export(file_type="ply"))
+    return row
+
+
+def summarize(rows: list[dict]) -> dict:
+    """DSR and the count of each failure kind (a sample may fail several ways)."""
+    n = len(rows)
+    ok = sum(1 for r in rows if not r.get("failures"))
+    out = {"samples": n, "succeeded": ok, "dsr": ok / n if n else float("nan")}
+    for k in KINDS:
+        out[f"fail_{k}"] = sum(1 for r in rows if k in r.get("failures", []))
+    secs = [r["seconds"] for r in rows if "seconds" in r]
+    if secs:
+        out["seconds_median"] = float(np.median(secs))
+        out["seconds_max"] = float(np.max(secs))
+    return out

@@ -1,0 +1,112 @@
+"""Body model: SDF sign and gradients, measurement morphs, grids, OBJ bodies, fit quality."""
+import numpy as np
+import pytest
+import torch
+
+import sewnb
+from sewnb import body as B
+from sewnb.errors import ConfigError
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("SEWNB_CACHE", str(tmp_path / "cache"))
+
+
+def test_sdf_sign_and_unit_gradient():
+    b = B.Body()
+    L = {k: float(v) for k, v in B.key_levels(B.MEAN_ALL).items()}
+    inside = torch.tensor([[0.0, L["waist"], 0.0], [0.0, 160.0, 2.0], [10.0, 50.0, -3.0]])
+    outside = torch.tensor([[0.0, L["waist"], 40.0], [0.0, 190.0, 0.0], [40.0, 60.0, 0.0]])
+    assert (b.sdf(inside) < -3).all()
+    assert (b.sdf(outside) > 10).all()
+    # near the surface |grad d| ~ 1 (a distance, not just an implicit function)
+    p = torch.tensor([[0.0, L["waist"], z] for z in np.linspace(8, 20, 7)], requires_grad=True)
+    d = b.sdf(p)
+    (g,) = torch.autograd.grad(d.sum(), p)
+    near = d.abs() < 4
+    assert near.sum() >= 2
+    assert torch.allclose(g[near].norm(dim=1), torch.ones(int(near.sum()), dtype=g.dtype), atol=0.25)
+
+
+def test_measurements_drive_the_shape_differentiably():
+    waist = torch.tensor(B.MEAN_ALL["waist"], requires_grad=True)
+    b = B.Body({"waist": waist})
+    L = float(B.key_levels(B.MEAN_ALL)["waist"])
+    d = b.sdf(torch.tensor([[0.0, L, 25.0]]))
+    d.sum().backward()
+    assert waist.grad is not None and waist.grad.item() < 0  # a bigger waist is closer
+    wide = B.Body({"waist": B.MEAN_ALL["waist"] * 1.2}).sdf(torch.tensor([[0.0, L, 25.0]]))
+    assert wide.item() < d.item() - 1.0
+    tall = B.Body({"height": 190.0})
+    top = torch.tensor([[0.0, y, 1.5] for y in np.arange(160, 200, 0.5)])
+    assert (top[tall.sdf(top) < 0, 1].max() - top[B.Body().sdf(top) < 0, 1].max()).item() > 10
+
+
+def test_unknown_measurement_is_an_error():
+    with pytest.raises(ConfigError, match="unknown body measurement"):
+        B.Body({"waist_size": 80})
+
+
+def test_grid_matches_analytic_and_torch_query():
+    b = B.Body()
+    g = b.grid(2.0)
+    rng = np.random.default_rng(0)
+    hi = g.origin + (np.array(g.shape) - 1) * g.spacing
+    q = rng.uniform(g.origin, hi, (3000, 3))
+    exact = b.sdf_numpy(q)
+    d, grad = g.query(q)
+    band = np.abs(exact) < 5
+    assert np.abs(d - exact)[band].mean() < 0.3
+    dt = g.query_torch(torch.tensor(q))
+    assert np.allclose(dt.numpy(), d, atol=1e-4)
+    # the trilinear gradient matches finite differences of the trilinear value
+    e = 1e-4
+    fd = (g.query(q + [e, 0, 0], False) - g.query(q - [e, 0, 0], False)) / (2 * e)
+    assert np.allclose(fd, grad[:, 0], atol=1e-3)
+    # cached: a second call loads the same values
+    assert np.array_equal(b.grid(2.0).values, g.values)
+
+
+def test_surface_nets_sphere():
+    h = 1.0
+    ax = np.arange(-12, 12.5, h)
+    X, Y, Z = np.meshgrid(ax, ax, ax, indexing="ij")
+    vals = np.sqrt(X**2 + Y**2 + Z**2) - 8.0
+    v, f = B.surface_nets(vals, (-12, -12, -12), h)
+    r = np.linalg.norm(v, axis=1)
+    assert abs(r.mean() - 8.0) < 0.2 and len(f) > 500
+    import trimesh
+
+    m = trimesh.Trimesh(v, f, process=False)
+    assert m.is_watertight and m.volume > 0.9 * 4 / 3 * np.pi * 8**3
+
+
+def test_mesh_body_from_obj_in_metres(tmp_path):
+    import trimesh
+
+    sphere = trimesh.creation.icosphere(subdivisions=3, radius=0.3)
+    path = tmp_path / "ball.obj"
+    sphere.export(path)
+    mb = B.load_body(path)
+    assert mb.scale == 100.0
+    g = mb.grid(2.0)
+    d = g.query(np.array([[0, 0, 0], [40.0, 0, 0], [0, 29.0, 0]]), False)
+    assert d[0] < -25 and 8 < d[1] < 12 and -2 < d[2] < 0
+
+
+def test_fit_to_garmentcode_mean_all_under_2cm():
+    p = B.mean_all_obj()
+    if p is None:
+        pytest.skip("shared/data/bodies/mean_all.obj is absent (no GarmentCode body to compare with)")
+    import trimesh
+
+    m = trimesh.load(p, process=False)
+    m.apply_scale(100.0)
+    stats = B.compare_to_mesh(B.Body(), m, n=5000)
+    assert stats["sdf_mean_torso"] < 2.0
+    assert stats["sdf_mean_all"] < 2.0
+
+
+def test_setup_is_importable():
+    sewnb.setup(0, verbose=False)
