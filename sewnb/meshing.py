@@ -475,27 +475,37 @@ def mesh_to_panel(mesh: PanelMesh, frame, name: str, fit: bool = True, ccw: bool
 
 # ----------------------------------------------------------------------------- Eq. 7
 def _dc_and_normal(field_fn_z, z, v0):
+    """Unit normal ``n0 = ∇d_c/|∇d_c|`` at v0 (detached)."""
+    g = _dc_grad(field_fn_z, z, v0)
+    return g / g.norm(dim=-1, keepdim=True).clamp_min(1e-12)
+
+
+def _dc_grad(field_fn_z, z, v0):
     import torch
 
     x = v0.detach().requires_grad_(True)
     with torch.enable_grad():
         dc = field_fn_z(x, z.detach())[..., 0]
         g, = torch.autograd.grad(dc.sum(), x)
-    return g / g.norm(dim=-1, keepdim=True).clamp_min(1e-12)
+    return g.detach()
 
 
 def differentiable_vertices(field_fn_z, z, v0):
     """Eq. 7: ``v = v0 - n0 (d_c(v0; z) - d_c(v0; z).detach())``, so ``∂v/∂z = -n0 ∂d_c/∂z``.
 
-    ``field_fn_z(x (B,N,2), z (B,D)) -> (B,N,2)``; ``v0`` (B,N,2) mesh vertices (treated as
-    constants); returns v with the value of v0 and the iso-surface gradient w.r.t. z.
+    ``field_fn_z(x (B,N,2), z (B,D)) -> (B,N,2)``; ``v0`` (B,N,2) mesh vertices (constants).
+    Returns v with the value of v0 and the iso-contour gradient w.r.t. z. sewnb divides by
+    ``|∇d_c|`` as well (``n0 -> ∇d_c/|∇d_c|^2``): identical to Eq. 7 for a true SDF
+    (``|∇d_c| = 1``) and still the exact first-order motion of the zero level for a learned
+    field whose gradient norm is not exactly 1.
     """
     import torch
 
     v0 = torch.as_tensor(v0, dtype=z.dtype).detach()
-    n0 = _dc_and_normal(field_fn_z, z, v0)
+    g = _dc_grad(field_fn_z, z, v0)
+    step = g / (g ** 2).sum(-1, keepdim=True).clamp_min(1e-12)
     dc = field_fn_z(v0, z)[..., 0]
-    return v0 - n0 * (dc - dc.detach()).unsqueeze(-1)
+    return v0 - step * (dc - dc.detach()).unsqueeze(-1)
 
 
 def fit_latent_to_contour(decoder, target_points, z0, steps: int = 200, lam: float = 1e-3, lr: float = 0.02,
@@ -518,7 +528,7 @@ def fit_latent_to_contour(decoder, target_points, z0, steps: int = 200, lam: flo
         loss = (dc ** 2).mean(1).sum() + lam * z.norm(dim=-1).sum()
         loss.backward()
         opt.step()
-        losses.append(float(loss))
+        losses.append(float(loss.detach()))
     return z.detach(), np.array(losses)
 
 
