@@ -180,3 +180,22 @@ def test_extreme_necklines_and_armholes_stay_simple(neckline):
                         armhole_depth=arm_depth, ease=2.0)
         p = generate_garment("top", d, body=sample_body(11))
         assert not any(garment_problems(p).values()), (neckline, depth, width, armhole)
+
+
+def test_bad_design_and_body_files_name_the_file(tmp_path):
+    from sewnb.garments import load_body
+
+    bad = tmp_path / "x_design_params.yaml"
+    bad.write_text("design:\n  skirt:\n    n_gores: 99\n")
+    with pytest.raises(ConfigError, match="x_design_params.yaml.*n_gores"):
+        load_design(bad)
+    body = tmp_path / "x_body_measurements.yaml"
+    body.write_text("body:\n  height: tall\n")
+    with pytest.raises(ConfigError, match="x_body_measurements.yaml"):
+        load_body(body)
+    from sewnb import config
+
+    shared = config.shared_data_dir()
+    if shared is not None:  # the embedded mean_all equals GarmentCode's file, derived keys included
+        real = load_body(shared / "bodies" / "mean_all_body_measurements_with_derived.yaml")
+        assert all(real[k] == pytest.approx(v) for k, v in mean_body().items())

@@ -73,6 +73,13 @@ def save_body(body: dict, path) -> None:
 
 
 def load_body(path) -> dict:
-    with open(path, encoding="utf-8") as f:
-        d = yaml.safe_load(f) or {}
-    return with_derived({k: float(v) for k, v in d.get("body", d).items() if not k.startswith("_")})
+    """``<id>_body_measurements.yaml`` (GCD's ``body:`` block) → measurements + derived keys."""
+    from ..errors import ConfigError
+
+    try:
+        with open(path, encoding="utf-8") as f:
+            d = yaml.safe_load(f) or {}
+        body = {k: float(v) for k, v in d.get("body", d).items() if not k.startswith("_")}
+        return with_derived({**MEAN_ALL, **body})
+    except (OSError, yaml.YAMLError, AttributeError, TypeError, ValueError) as e:
+        raise ConfigError(f"cannot read body measurements ({e})", file=path) from e

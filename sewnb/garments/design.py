@@ -143,9 +143,15 @@ def save_design(design: dict, path) -> None:
 
 
 def load_design(path) -> dict:
-    with open(path, encoding="utf-8") as f:
-        d = yaml.safe_load(f) or {}
-    base = default_design()
-    for g, vals in d.get("design", d).items():
-        base.setdefault(g, {}).update(vals)
-    return check_design(base)
+    """``<id>_design_params.yaml`` → design (missing values take their defaults)."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            d = yaml.safe_load(f) or {}
+        base = default_design()
+        for g, vals in d.get("design", d).items():
+            base.setdefault(g, {}).update(vals)
+        return check_design(base)
+    except ConfigError as e:
+        raise ConfigError(e.message, file=path) from e
+    except (OSError, yaml.YAMLError, AttributeError, TypeError) as e:
+        raise ConfigError(f"cannot read design parameters ({e})", file=path) from e
