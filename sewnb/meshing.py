@@ -97,6 +97,56 @@ def _eval_with_grad(field_fn, x_list, dtype):
     return [(out[i, : len(x)], gc[i, : len(x)], gp[i, : len(x)]) for i, x in enumerate(x_list)]
 
 
+def _eval(field_fn, x_list, dtype):
+    """One batched forward pass (no grad) at ragged point sets -> per panel values (n,2)."""
+    import torch
+
+    n = max(1, max(len(x) for x in x_list))
+    X = np.zeros((len(x_list), n, 2))
+    for i, x in enumerate(x_list):
+        X[i, : len(x)] = x
+    with torch.no_grad():
+        out = field_fn(torch.tensor(X, dtype=dtype)).double().numpy()
+    return [out[i, : len(x)] for i, x in enumerate(x_list)]
+
+
+def grid_values(field_fn, batch_size: int, resolution: int, dtype, eps: float, coarse: int = 4):
+    """(d_c, d_p) at every grid vertex, (B, R*R, 2), evaluated coarse-to-fine.
+
+    The field is first evaluated every ``coarse`` grid lines; a fine vertex is evaluated only where
+    the bilinear coarse values are within 1.5 coarse-cell diagonals of the zero level (or of
+    ``d_p < eps``); elsewhere the interpolated value is kept (its sign is certain for a
+    1-Lipschitz field). ``coarse=1`` evaluates every vertex.
+    """
+    V, _ = grid_mesh(resolution)
+    r = int(resolution)
+    if coarse <= 1 or r < 4 * coarse:
+        return np.stack(_eval(field_fn, [V] * batch_size, dtype))
+    ci = np.unique(np.r_[np.arange(0, r, coarse), r - 1])
+    CY, CX = np.meshgrid(ci, ci, indexing="ij")
+    cidx = (CY * r + CX).ravel()
+    coarse_vals = _eval(field_fn, [V[cidx]] * batch_size, dtype)
+    xs = V[:r, 0]
+    # bilinear weights of every fine line between its two coarse lines
+    j = np.clip(np.searchsorted(ci, np.arange(r), side="right") - 1, 0, len(ci) - 2)
+    w = (xs - xs[ci[j]]) / (xs[ci[j + 1]] - xs[ci[j]])
+    margin = 1.5 * np.sqrt(2) * (xs[ci[1]] - xs[ci[0]])
+    out = np.empty((batch_size, r * r, 2))
+    need = []
+    for b in range(batch_size):
+        g = coarse_vals[b].reshape(len(ci), len(ci), 2)
+        gy = g[j] * (1 - w)[:, None, None] + g[j + 1] * w[:, None, None]            # (r, nc, 2)
+        full = gy[:, j] * (1 - w)[None, :, None] + gy[:, j + 1] * w[None, :, None]  # (r, r, 2)
+        full = full.reshape(-1, 2)
+        out[b] = full
+        need.append(np.flatnonzero((np.abs(full[:, 0]) < margin) | (full[:, 1] < eps + margin)))
+    fine = _eval(field_fn, [V[n] for n in need], dtype)
+    for b in range(batch_size):
+        out[b, need[b]] = fine[b]
+        out[b, cidx] = coarse_vals[b]
+    return out
+
+
 def _newton_step(x, d, g):
     """``x - d g / |g|^2``: the exact step onto the zero level of a distance field."""
     g2 = np.maximum((g ** 2).sum(-1, keepdims=True), 1e-12)
@@ -147,9 +197,10 @@ def weld(verts: np.ndarray, faces: np.ndarray, tol: float):
 def boundary_loops(faces: np.ndarray) -> list[np.ndarray]:
     """Closed chains of unpaired (directed) mesh edges, each as vertex indices in loop order."""
     e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    key = np.sort(e, 1)
-    _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    bnd = e[cnt[inv.ravel()] == 1]
+    nv = int(faces.max()) + 1
+    key = np.minimum(e[:, 0], e[:, 1]).astype(np.int64) * nv + np.maximum(e[:, 0], e[:, 1])
+    _, inv, cnt = np.unique(key, return_inverse=True, return_counts=True)
+    bnd = e[cnt[inv] == 1]
     nxt: dict[int, list[int]] = {}
     for s, t in bnd:
         nxt.setdefault(int(s), []).append(int(t))
@@ -329,13 +380,16 @@ def snap_to_loop(vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, cent
 # ----------------------------------------------------------------------------- extraction
 def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTION, eps: float = 0.03,
                    n_project: int = 2, n_descent: int = 3, cluster_eps: float | None = None,
-                   min_samples: int = 1, converge_tol: float | None = None, dtype=None) -> list[PanelMesh]:
+                   min_samples: int = 1, converge_tol: float | None = None, dtype=None,
+                   coarse: int = 4) -> list[PanelMesh]:
     """Mesh ``batch_size`` panels of a batched field (§3.1 Inference); one forward pass per iteration.
 
     ``eps``: keep grid points with ``d_p < eps`` as endpoint candidates (must exceed half a
     cell diagonal and be below the smallest endpoint separation); ``cluster_eps``: DBSCAN radius
     (default a quarter of a cell); ``converge_tol``: drop candidates whose ``d_p`` is still above
-    it after descent (default ``eps / 4``).
+    it after descent (default ``eps / 4``); ``coarse``: coarse-to-fine grid evaluation
+    (:func:`grid_values`). Gradients are taken only at the projected vertices and the endpoint
+    candidates.
     """
     import torch
 
@@ -346,23 +400,19 @@ def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTI
     converge_tol = eps / 4 if converge_tol is None else converge_tol
     B = int(batch_size)
 
-    res0 = _eval_with_grad(field_fn, [V] * B, dtype)
+    vals = grid_values(field_fn, B, resolution, dtype, eps, coarse)
     state = []
     for b in range(B):
-        val, gc, gp = res0[b]
-        dc = val[:, 0]
+        dc, dp = vals[b, :, 0], vals[b, :, 1]
         keep = (dc[Fc] <= 0).any(1)
         faces = Fc[keep]
-        verts = V.copy()
         proj = np.unique(faces.ravel()) if len(faces) else np.zeros(0, int)
         proj = proj[dc[proj] > 0]
-        verts[proj] = _newton_step(V[proj], dc[proj], gc[proj])
-        cand = np.flatnonzero(val[:, 1] < eps)
-        pts = _newton_step(V[cand], val[cand, 1], gp[cand])
-        state.append(dict(faces=faces, verts=verts, proj=proj, pts=pts, dp=val[cand, 1], n_cand=len(cand), h=h,
-                          dc=dc.reshape(resolution, resolution)))
+        cand = np.flatnonzero(dp < eps)
+        state.append(dict(faces=faces, verts=V.copy(), proj=proj, pts=V[cand].copy(), dp=dp[cand],
+                          n_cand=len(cand), h=h, dc=dc.reshape(resolution, resolution)))
 
-    for it in range(1, max(n_project, n_descent)):
+    for it in range(max(n_project, n_descent)):
         do_p, do_e = it < n_project, it < n_descent
         qs = [np.concatenate([s["verts"][s["proj"]] if do_p else np.zeros((0, 2)),
                               s["pts"] if do_e else np.zeros((0, 2))]) for s in state]

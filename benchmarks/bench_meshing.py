@@ -1,0 +1,140 @@
+"""Meshing + endpoint extraction time per panel (paper §3.1 Inference; target <= 50 ms at the
+default grid), with the exact field and with a decoder of the tutorial VAE's size.
+
+    SEWNB_THREADS=1 .venv/bin/python benchmarks/bench_meshing.py [--json FILE]
+    SEWNB_THREADS=1 .venv/bin/python benchmarks/bench_meshing.py --recovery   # all real GCD panels
+
+The MLP rows use the tutorial preset's FiLM decoder with random weights, added to a circle SDF
+so the zero level is one closed loop of realistic length (timing does not depend on training);
+with ``--checkpoint NAME`` a trained VAE from ``sewnb.checkpoints`` decodes real latents.
+``--recovery`` meshes every panel of ``shared/data/gcd_samples`` with the exact field and counts
+vertices recovered by UDF descent + DBSCAN (within 1e-4 normalized units) and the loop IoU.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import torch
+
+import sewnb
+from sewnb import fields as F
+from sewnb import meshing as M
+from sewnb.report import emit
+
+
+def mlp_field(batch: int, checkpoint: str | None):
+    from sewnb.models.vae import PanelVAE, build_vae
+    from sewnb.vae_train import preset_config
+
+    if checkpoint:
+        from sewnb import checkpoints
+
+        vae, _ = checkpoints.load(checkpoint, build_vae)
+        z = torch.randn(batch, vae.z_dim) * 0.5
+        return vae.field_fn(z), "vae checkpoint"
+    vae = PanelVAE(preset_config("tutorial")["model"]).eval()
+    z = torch.randn(batch, vae.z_dim)
+    fn = vae.field_fn(z)
+
+    def field(x):
+        r = x.norm(dim=-1) - 0.6
+        return torch.stack([r, (x - 0.6).norm(dim=-1)], -1) + 0.01 * fn(x)
+    return field, "tutorial-size MLP"
+
+
+def demo_panels(n: int):
+    root = sewnb.config.shared_data_dir()
+    if root is not None and (root / "gcd_samples").is_dir():
+        from sewnb.pattern import load_pattern
+
+        out = []
+        for f in sorted((root / "gcd_samples").glob("*/*_specification.json")):
+            out += list(load_pattern(f).panels.values())
+            if len(out) >= n:
+                return out[:n], "GCD panels"
+    return [F.demo_panel(f"p{i}") for i in range(n)], "demo panel"
+
+
+def time_it(fn, repeats: int = 2) -> tuple[float, float]:
+    """Best wall and process-CPU seconds of ``fn`` (CPU time is what counts on a shared machine)."""
+    fn()  # warm-up (imports, caches)
+    wall = cpu = np.inf
+    for _ in range(repeats):
+        t, c = time.perf_counter(), time.process_time()
+        fn()
+        wall, cpu = min(wall, time.perf_counter() - t), min(cpu, time.process_time() - c)
+    return wall, cpu
+
+
+def speed_rows(resolutions, batches, checkpoint):
+    rows = []
+    for res in resolutions:
+        for b in batches:
+            panels, what = demo_panels(b)
+            exact = F.ExactField(panels)
+            t, c = time_it(lambda: M.extract_meshes(exact, b, resolution=res))
+            rows.append(dict(field=f"exact ({what})", resolution=res, batch=b, ms_per_panel=1000 * t / b,
+                             cpu_ms_per_panel=1000 * c / b))
+            field, name = mlp_field(b, checkpoint)
+            t, c = time_it(lambda: M.extract_meshes(field, b, resolution=res))
+            rows.append(dict(field=name, resolution=res, batch=b, ms_per_panel=1000 * t / b,
+                             cpu_ms_per_panel=1000 * c / b))
+    return rows
+
+
+def recovery_rows(resolution: int):
+    from shapely.geometry import Polygon
+    from tqdm.auto import tqdm
+
+    from sewnb.pattern import load_pattern
+
+    root = sewnb.config.shared_data_dir()
+    if root is None:
+        raise SystemExit("shared/data is absent: --recovery needs gcd_samples")
+    files = sorted((root / "gcd_samples").glob("*/*_specification.json"))
+    n_panels = n_vert = n_ok = n_bad_panels = 0
+    ious, t_mesh = [], 0.0
+    for f in tqdm(files, desc="recovery", unit="pattern"):
+        pat = load_pattern(f)
+        panels = [pat.panels[n] for n in pat.panel_order]
+        field = F.ExactField(panels)
+        t = time.perf_counter()
+        meshes = M.extract_meshes(field, len(panels), resolution=resolution, cluster_eps=1e-3)
+        t_mesh += time.perf_counter() - t
+        for j, m in enumerate(meshes):
+            ends = field.endpoints[j]
+            err = np.linalg.norm(ends[:, None] - m.centres[None], axis=-1).min(1) if m.n_edges else np.ones(len(ends))
+            ok = int((err < 1e-4).sum()) if m.n_edges == len(ends) else 0
+            n_vert += len(ends)
+            n_ok += ok
+            n_bad_panels += ok < len(ends)
+            A, B = Polygon(field.polygons[j]).buffer(0), Polygon(m.boundary()).buffer(0)
+            ious.append(A.intersection(B).area / A.union(B).area)
+        n_panels += len(panels)
+    return [dict(patterns=len(files), panels=n_panels, vertices=n_vert, recovered=n_ok,
+                 panels_with_miss=n_bad_panels, loop_iou_min=float(np.min(ious)),
+                 loop_iou_mean=float(np.mean(ious)), resolution=resolution,
+                 ms_per_panel_exact=1000 * t_mesh / n_panels)]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--resolution", type=int, nargs="+", default=[64, M.DEFAULT_RESOLUTION])
+    ap.add_argument("--batch", type=int, nargs="+", default=[1, 16])
+    ap.add_argument("--checkpoint", default=None, help="a VAE checkpoint name in data_samples/checkpoints")
+    ap.add_argument("--recovery", action="store_true", help="vertex recovery on every real GCD panel")
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args()
+    env = sewnb.setup(0)
+    if args.recovery:
+        emit(recovery_rows(args.resolution[-1]), title="DBSCAN endpoint recovery, exact fields, all GCD panels",
+             json_path=args.json)
+        return
+    emit(speed_rows(args.resolution, args.batch, args.checkpoint),
+         title=f"meshing + endpoints, ms per panel ({env.threads} thread(s))", json_path=args.json)
+
+
+if __name__ == "__main__":
+    main()
