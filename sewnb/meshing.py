@@ -443,6 +443,7 @@ def _finish(s, cluster_eps, min_samples, converge_tol) -> PanelMesh:
     ok = s["dp"] < converge_tol
     centres = _cluster_centres(s["pts"][ok], cluster_eps, min_samples)
     info["n_clusters"] = len(centres)
+    info["converged"] = s["pts"][ok]
     verts, faces, loop, pos, centres = snap_to_loop(verts, faces, loop, centres, reach=s["h"], sdf_grid=s["dc"])
     return PanelMesh(verts, faces, loop, verts[loop[pos]].copy(), pos, centres, info)
 

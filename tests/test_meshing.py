@@ -136,21 +136,10 @@ def test_fit_edge_recovers_garmentcode_edges(kind, params):
 
 
 # ----------------------------------------------------------------------------- Eq. 7
-class TinyDecoder(torch.nn.Module):
-    """f(x, z): a circle SDF bent by a small MLP of (x, z); d_p a positive MLP output."""
+def TinyDecoder():
+    from sewnb.widgets_fields import small_decoder
 
-    def __init__(self, zdim=4):
-        super().__init__()
-        g = torch.Generator().manual_seed(0)
-        self.net = torch.nn.Sequential(torch.nn.Linear(2 + zdim, 32), torch.nn.Tanh(), torch.nn.Linear(32, 2))
-        for prm in self.net.parameters():
-            prm.data = torch.randn(prm.shape, generator=g) * 0.5
-        self.double()
-
-    def forward(self, x, z):
-        h = self.net(torch.cat([x, z[:, None, :].expand(-1, x.shape[1], -1)], -1))
-        return torch.stack([x.norm(dim=-1) - 0.5 + 0.15 * torch.tanh(h[..., 0]),
-                            torch.nn.functional.softplus(h[..., 1])], -1)
+    return small_decoder(4, seed=0)
 
 
 def _normal_root(dec, z, v0, n0, iters=8):
