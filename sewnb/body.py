@@ -364,7 +364,7 @@ class SDFGrid:
         u = (p - self.origin) / self.spacing
         n = np.array(self.values.shape)
         uc = np.clip(u, 0, n - 1 - 1e-6)
-        i = np.floor(uc).astype(np.int64)
+        i = np.floor(np.nan_to_num(uc)).astype(np.int64)  # NaN points give NaN distances
         f = uc - i
         V = self.values
         c = np.empty((len(p), 2, 2, 2))
@@ -377,7 +377,7 @@ class SDFGrid:
         cy = cx[:, 0] * (1 - fy[:, None]) + cx[:, 1] * fy[:, None]  # (N,2) over z
         d = cy[:, 0] * (1 - fz) + cy[:, 1] * fz
         outside = np.linalg.norm((u - uc) * self.spacing, axis=1)
-        d = d + outside
+        d = d + outside + np.where(np.isfinite(p).all(1), 0.0, np.nan)
         if not with_grad:
             return d
         gz = cy[:, 1] - cy[:, 0]
@@ -400,7 +400,8 @@ class SDFGrid:
         d = torch.nn.functional.grid_sample(V, g.reshape(1, -1, 1, 1, 3), mode="bilinear",
                                             padding_mode="border", align_corners=True).reshape(-1)
         uc = torch.minimum(torch.maximum(u, torch.zeros_like(u)), n - 1)
-        return d + torch.linalg.norm((u - uc) * self.spacing, dim=-1)
+        out = (((u - uc) * self.spacing) ** 2).sum(-1)
+        return d + torch.sqrt(out + 1e-12) - 1e-6  # smooth at 0: twice differentiable
 
 
 class MeshBody:

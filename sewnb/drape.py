@@ -18,8 +18,8 @@ collision projection ``x <- x + (eps - d) n`` with friction. A frame counts as s
 fewer than 1.5 % of vertices move more than 0.03 cm (GarmentCodeData's criterion).
 
 Gradients w.r.t. the rest 2D vertices: the drape's end state is an equilibrium of the torch
-energy :func:`energy` (with the collision as a penalty ``k_c max(eps - d, 0)^3`` and lagged
-friction anchors); :func:`equilibrium` polishes it with L-BFGS and its backward is implicit
+energy :class:`EnergyModel` (with the collision as a penalty ``k_c max(eps - d, 0)^3`` and lagged
+friction anchors); :func:`equilibrium` polishes it with Newton-CG and its backward is implicit
 differentiation ``dL/dX = -(d^2E/dX dx) H^-1 dL/dx`` (CG on Hessian-vector products).
 """
 from __future__ import annotations
@@ -185,20 +185,9 @@ class ClothSolver:
         else:
             A = sp.csr_matrix((0, V))
         self.A = A
-        # closing phase: each seam side is pulled to its own target (towards a meeting point
-        # outside the body), rows Ca (vertex i) and Cb ((1 - t) x_j + t x_k)
-        if S:
-            self.Ca = sp.coo_matrix((np.ones(S), (np.arange(S), i)), shape=(S, V)).tocsr()
-            self.Cb = sp.coo_matrix((np.concatenate([1 - t, t]), (np.tile(np.arange(S), 2), np.concatenate([j, k]))),
-                                    shape=(S, V)).tocsr()
-        else:
-            self.Ca = self.Cb = sp.csr_matrix((0, V))
-        K_close = K + c.seam * (self.Ca.T @ self.Ca + self.Cb.T @ self.Cb)
         K = K + c.seam * (A.T @ A)
         self.att = gm.attach.astype(float) * c.attach
-        base = sp.diags(self.mass / c.dt**2) + sp.diags(self.att)
-        self.solve = _factorize(base + K)
-        self.solve_close = _factorize(base + K_close)
+        self.solve = _factorize(sp.diags(self.mass / c.dt**2) + sp.diags(self.att) + K)
         self.F = F
         self._wB = c.stretch * area[:, None, None] * B
         T = len(F)
@@ -243,16 +232,6 @@ class ClothSolver:
             x[hit] = xh - scale[:, None] * tang
         return x, hit
 
-    def meeting_points(self, pa, pb, clearance: float = 2.0):
-        """Where the two sides of each seam row meet: their midpoint, pushed out of the body
-        to ``clearance`` cm along the SDF gradient (seams close around limbs, not through)."""
-        m = 0.5 * (pa + pb)
-        for _ in range(4):
-            d, n = self.grid.query(m)
-            n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-9)
-            m = m + np.maximum(clearance - d, 0)[:, None] * n
-        return m
-
     def push_out(self, x):
         """Move vertices that start inside the body (or closer than eps) out along the normal."""
         for _ in range(3):
@@ -265,12 +244,13 @@ class ClothSolver:
 
         c, gm = self.cfg, self.gm
         t0 = time.time()
-        x = self.push_out(np.array(gm.x0 if x0 is None else x0, dtype=np.float64))
+        x = np.array(gm.x0 if x0 is None else x0, dtype=np.float64)
+        if not np.isfinite(x).all():
+            return DrapeResult(x, 0, False, True, 0.0, float("nan"), 1.0, [], np.zeros(len(x), bool))
+        x = self.push_out(x)
         v = np.zeros_like(x)
-        pa, pb = self.Ca @ x, self.Cb @ x
-        meet = self.meeting_points(pa, pb)
-        dist = np.maximum(np.linalg.norm(pa - meet, axis=1), np.linalg.norm(pb - meet, axis=1))
-        close = max(c.min_close_frames, int(np.ceil(dist.max(initial=0) / c.close_speed)))
+        gap0 = self.A @ x
+        close = max(c.min_close_frames, int(np.ceil(np.linalg.norm(gap0, axis=1).max(initial=0) / c.close_speed)))
         y_att = x[:, 1].copy()
         mh = (self.mass / c.dt**2)[:, None]
         hist, static_run, static = [], 0, False
@@ -283,13 +263,9 @@ class ClothSolver:
             y = x + c.dt * v
             y[:, 1] -= c.dt**2 * g
             closing = frame < close
-            if closing:  # both sides travel to the meeting point, no gravity, no friction
-                ta, tb = meet + s * (pa - meet), meet + s * (pb - meet)
-                rhs_fixed = mh * y + c.seam * (self.Ca.T @ ta + self.Cb.T @ tb)
-                solve, mu = self.solve_close, 0.0
-            else:
-                rhs_fixed = mh * y
-                solve, mu = self.solve, c.friction
+            # seam gaps shrink linearly to zero; no gravity and no friction while closing
+            rhs_fixed = mh * y + c.seam * (self.A.T @ (gap0 * s))
+            solve, mu = self.solve, (0.0 if closing else c.friction)
             d_start = self.grid.query(x, with_grad=False)
             xn = y.copy()
             for _ in range(c.iterations):
@@ -382,27 +358,40 @@ class EnergyModel:
         return e
 
 
-def minimize(model: EnergyModel, x0: torch.Tensor, rest2d: torch.Tensor, max_iter: int = 500, tol: float = 1e-7):
-    """L-BFGS (strong Wolfe) on the energy from ``x0``; returns x* (no graph)."""
-    x = x0.detach().clone().to(model.dtype).requires_grad_(True)
+def minimize(model: EnergyModel, x0: torch.Tensor, rest2d: torch.Tensor, max_iter: int = 100, tol: float = 1e-7,
+             cg_iters: int = 300):
+    """Newton-CG with backtracking (Armijo) on the energy from ``x0``; stops when the largest
+    force component is below ``tol``. Returns x* (no graph)."""
+    x = x0.detach().clone().to(model.dtype)
     X = rest2d.detach().to(model.dtype)
-    opt = torch.optim.LBFGS([x], lr=1.0, max_iter=max_iter, tolerance_grad=tol, tolerance_change=1e-14,
-                            history_size=50, line_search_fn="strong_wolfe")
-
-    def closure():
-        opt.zero_grad()
-        e = model(x, X)
-        e.backward()
-        return e
-
-    opt.step(closure)
-    out = x.detach()
-    if not torch.isfinite(out).all():
+    for _ in range(max_iter):
+        xr = x.clone().requires_grad_(True)
+        e = model(xr, X)
+        (g,) = torch.autograd.grad(e, xr, create_graph=True)
+        if not torch.isfinite(g).all():
+            raise DrapeDiverged("non-finite forces in the energy minimisation")
+        if g.abs().max() < tol:
+            break
+        hvp = lambda v: torch.autograd.grad(g, xr, v, retain_graph=True)[0]  # noqa: E731
+        p = conjugate_gradient(hvp, -g.detach(), iters=cg_iters, tol=1e-8)
+        gp = float((p * g.detach()).sum())
+        if not gp < 0:
+            p, gp = -g.detach(), -float((g * g).sum())
+        e0, step = float(e), 1.0
+        with torch.no_grad():
+            while step > 1e-10:
+                xn = x + step * p
+                if float(model(xn, X)) <= e0 + 1e-4 * step * gp:
+                    break
+                step *= 0.5
+        x = xn.detach()
+    if not torch.isfinite(x).all():
         raise DrapeDiverged("energy minimisation produced non-finite positions")
-    return out
+    return x
 
 
 def conjugate_gradient(hvp, b, iters: int = 500, tol: float = 1e-10, reg: float = 0.0):
+    """CG for ``(H + reg I) x = b``; truncated at negative curvature (Steihaug)."""
     x = torch.zeros_like(b)
     r = b.clone()
     p = r.clone()
@@ -410,7 +399,10 @@ def conjugate_gradient(hvp, b, iters: int = 500, tol: float = 1e-10, reg: float 
     b2 = rr.clamp_min(1e-300)
     for _ in range(iters):
         Ap = hvp(p) + reg * p
-        alpha = rr / (p * Ap).sum()
+        pAp = (p * Ap).sum()
+        if pAp <= 0:
+            return x if x.abs().max() > 0 else b.clone()
+        alpha = rr / pAp
         x = x + alpha * p
         r = r - alpha * Ap
         rr_new = (r * r).sum()
@@ -444,7 +436,7 @@ class _Equilibrium(torch.autograd.Function):
         return gX.to(rest2d.dtype), None, None, None
 
 
-def equilibrium(model: EnergyModel, rest2d: torch.Tensor, x_init, max_iter: int = 500, tol: float = 1e-7,
+def equilibrium(model: EnergyModel, rest2d: torch.Tensor, x_init, max_iter: int = 100, tol: float = 1e-7,
                 reg: float = 0.0) -> torch.Tensor:
     """x*(rest2d) = argmin_x E(x; rest2d) from ``x_init``, differentiable in ``rest2d`` by
     implicit differentiation at the equilibrium (``reg`` adds a Tikhonov term to the Hessian)."""

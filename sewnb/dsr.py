@@ -5,7 +5,8 @@ the run crashes, it is not static after its frame budget (static: < 1.5 % of ver
 than 0.03 cm per frame), more than 35 cloth edges cross the body, or more than 300 cloth edges
 pierce non-adjacent cloth triangles - counts at its ~1 cm triangulation. Edge counts grow as
 ``(1 cm / h)^2`` with the resolution h, so the thresholds here are ``35 (1/h)^2`` and
-``300 (1/h)^2``. sewnb adds ``seams_open`` (a seam gap above 1 cm after the solve; the drape
+``300 (1/h)^2``; a point counts as inside the body below ``max(0.1, h^2 / 40)`` cm (the sag of an
+h-cm chord on a 5 cm limb). sewnb adds ``seams_open`` (a seam gap above 1 cm after the solve; the drape
 keeps seams as stiff constraints, so an open seam is a failure, not a weld artefact).
 Every kind is reported separately; a sample succeeds only if it has none.
 """
@@ -25,7 +26,12 @@ class Thresholds:
     body_edges_1cm: float = 35.0
     self_edges_1cm: float = 300.0
     seam_gap: float = 1.0       # cm
-    inside_tol: float = 0.1     # cm below the body surface counts as inside
+    inside_tol_1cm: float = 0.1  # cm below the body surface counts as inside (at 1 cm)
+
+    @property
+    def inside_tol(self) -> float:
+        """Chords of h-cm edges sag ``h^2 / (8 r)`` inside a limb of radius r ~ 5 cm."""
+        return max(self.inside_tol_1cm, self.resolution**2 / 40.0)
 
     @property
     def body_edges(self) -> float:

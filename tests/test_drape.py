@@ -1,0 +1,202 @@
+"""Panel meshes, the drape solver, its implicit gradient, and the DSR failure checks."""
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from sewnb import body as B
+from sewnb import drape as D
+from sewnb import dsr
+from sewnb import panel_mesh as pm
+from sewnb.pattern import Edge, Panel, Pattern, Stitch
+
+FAR = B.SDFGrid(np.full((3, 3, 3), 100.0), np.array([-500.0, -500.0, -500.0]), 500.0)  # no body
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("SEWNB_CACHE", str(tmp_path / "cache"))
+
+
+def rect(name, w, h, T=(0, 0, 0), R=(0, 0, 0), top_label=None, cw=False):
+    v = np.array([[0, 0], [w, 0], [w, h], [0, h]], float)
+    if cw:
+        v = v[[0, 3, 2, 1]]
+    edges = [Edge(i, (i + 1) % 4) for i in range(4)]
+    if top_label:
+        edges[2 if not cw else 1].label = top_label
+    return Panel(name, v, edges, translation=np.array(T, float), rotation=np.array(R, float))
+
+
+def test_triangulation_quality_and_chains():
+    p = rect("a", 30, 20)
+    m = pm.triangulate_panel(p, [15, 10, 15, 10], 2.0)
+    assert [len(c) for c in m.chains] == [16, 11, 16, 11]
+    assert all(m.chains[i][-1] == m.chains[(i + 1) % 4][0] for i in range(4))
+    assert np.allclose(m.vertices[m.chains[1]][:, 0], 30)
+    q = pm.triangle_quality(m.vertices, m.faces)
+    assert q.mean() > 0.9 and q.min() > 0.4
+    area = np.abs(pm._signed_areas(m.vertices, m.faces)).sum()
+    assert area == pytest.approx(600.0, rel=1e-9)
+    assert (pm._signed_areas(m.vertices, m.faces) > 0).all()  # CCW loop -> CCW faces
+
+
+def test_narrow_dart_keeps_every_boundary_segment():
+    v = np.array([[0, 0], [30, 0], [30, 30], [16, 30], [15, 8], [14, 30], [0, 30]], float)
+    p = Panel("dart", v, [Edge(i, (i + 1) % 7) for i in range(7)])
+    segs = [max(1, int(np.ceil(L / 2.0))) for L in p.edge_lengths()]
+    m = pm.triangulate_panel(p, segs, 2.0)
+    e = set(map(tuple, np.sort(np.concatenate([m.faces[:, [0, 1]], m.faces[:, [1, 2]], m.faces[:, [2, 0]]]), 1)))
+    nb = sum(segs)
+    assert all(tuple(sorted((i, (i + 1) % nb))) in e for i in range(nb))
+    assert np.abs(pm._signed_areas(m.vertices, m.faces)).sum() == pytest.approx(p.area(), rel=1e-3)
+
+
+def test_stitched_edges_get_matching_counts_even_for_gathers():
+    a, b = rect("a", 10, 20), rect("b", 25, 20, T=(30, 0, 0))
+    pat = Pattern("g", {"a": a, "b": b}, [Stitch(("a", 0), ("b", 0))])
+    counts = pm.seam_segment_counts(pat, 2.0)
+    assert counts[("a", 0)] == counts[("b", 0)] == 13
+    gm = pm.garment_mesh(pat, 2.0)
+    assert len(gm.seams) == 14 and np.allclose(gm.seam_t, 0)
+    # default pairing: end of side 0 meets the start of side 1
+    i, j = gm.seams[0, 0], gm.seams[0, 1]
+    assert np.allclose(gm.rest2d[i], [10, 0]) and np.allclose(gm.rest2d[j], [0, 0])
+
+
+def test_unequal_chains_pair_by_arc_length():
+    ca, cb = np.arange(5), np.arange(10, 13)
+    fa, fb = np.linspace(0, 1, 5), np.linspace(0, 1, 3)
+    rows = pm._pair_chains(ca, fa, cb, fb)
+    assert len(rows) == 8
+    i, j, k, t = rows[1]  # vertex a1 at 1/4 lies halfway between b0 and b1
+    assert (i, j, k) == (1, 10, 11) and t == pytest.approx(0.5)
+
+
+def hanging_square(h=2.0, size=40, angle=-90.0):
+    pan = rect("sq", size, size, T=(-size / 2, 120, 20), R=(angle, 0, 0), top_label="lower_interface")
+    return pm.garment_mesh(Pattern("sq", {"sq": pan}, []), h)
+
+
+def test_hanging_square_settles_and_keeps_its_size():
+    gm = hanging_square()
+    r = D.ClothSolver(gm, FAR, D.DrapeConfig(max_frames=400)).run()
+    assert r.static and not r.diverged
+    e = gm.edges()
+    strain = np.linalg.norm(r.x[e[:, 0]] - r.x[e[:, 1]], axis=1) / np.linalg.norm(gm.rest2d[e[:, 0]] - gm.rest2d[e[:, 1]], axis=1)
+    assert 0.97 < strain.min() and strain.max() < 1.05
+    assert np.abs(r.x[gm.attach, 1] - 120).max() < 0.5       # the attachment held
+    assert r.x[:, 1].min() == pytest.approx(80, abs=1.5)     # and the cloth hangs straight down
+
+
+def test_tube_seams_close():
+    a = rect("front", 20, 30, T=(-10, 100, 10))
+    b = rect("back", 20, 30, T=(10, 100, -10), R=(0, 180, 0))
+    pat = Pattern("tube", {"front": a, "back": b},
+                  [Stitch(("front", 1), ("back", 3)), Stitch(("front", 3), ("back", 1))])
+    gm = pm.garment_mesh(pat, 2.0)
+    r = D.ClothSolver(gm, FAR, D.DrapeConfig(gravity=0.0, max_frames=200)).run()
+    assert r.seam_gap_max < 0.1
+    v, f, _ = gm.welded(r.x)
+    assert len(v) == gm.n_vertices - len(gm.seams)
+
+
+def test_drape_on_body_reports_no_penetration():
+    b = B.Body()
+    grid = b.grid(2.0)
+    L = float(B.key_levels(B.MEAN_ALL)["waist"])
+    front = rect("front", 50, 30, T=(-25, L - 20, 25), top_label="lower_interface")
+    back = rect("back", 50, 30, T=(25, L - 20, -20), R=(0, 180, 0), top_label="lower_interface")
+    pat = Pattern("skirt", {"front": front, "back": back},
+                  [Stitch(("front", 1), ("back", 3)), Stitch(("front", 3), ("back", 1))])
+    gm = pm.garment_mesh(pat, 3.0)
+    r = D.ClothSolver(gm, grid, D.DrapeConfig(resolution=3.0, max_frames=300)).run()
+    row = dsr.check(gm, r, grid)
+    assert row["body_edges"] <= dsr.Thresholds(3.0).body_edges
+    assert "seams_open" not in row["failures"] and "diverged" not in row["failures"]
+    assert (grid.query(r.x, False) > -0.1).mean() > 0.99
+
+
+def test_nan_is_reported_as_diverged_never_success():
+    gm = hanging_square(h=4.0)
+    x0 = gm.x0.copy()
+    x0[3] = np.nan
+    r = D.ClothSolver(gm, FAR, D.DrapeConfig(max_frames=20)).run(x0=x0)
+    assert r.diverged and not r.static
+    row = dsr.check(gm, r, FAR)
+    assert row["failures"] == ["diverged"]
+    assert dsr.summarize([row])["dsr"] == 0.0
+
+
+def test_penetrating_and_self_intersecting_garments_fail():
+    b = B.Body()
+    grid = b.grid(2.0)
+    through = rect("through", 60, 20, T=(-30, 100, 0))  # a sheet cutting through the torso
+    gm = pm.garment_mesh(Pattern("p", {"through": through}, []), 2.0)
+    res = D.DrapeResult(gm.x0, 10, True, False, 0.0, 0.0, 0.0, [], np.zeros(gm.n_vertices, bool))
+    row = dsr.check(gm, res, grid)
+    assert row["body_edges"] > dsr.Thresholds(2.0).body_edges and "body_penetration" in row["failures"]
+    s1 = rect("s1", 20, 20, T=(-10, 0, 0))
+    s2 = rect("s2", 20, 20, T=(0, 0, 10), R=(0, 90, 0))  # perpendicular, crossing s1
+    gm2 = pm.garment_mesh(Pattern("x", {"s1": s1, "s2": s2}, []), 2.0)
+    assert dsr.self_intersections(gm2.x0, gm2.faces) > 10
+    assert dsr.self_intersections(*pm.garment_mesh(Pattern("y", {"s1": s1}, []), 2.0).x0[None], gm2.faces[:0]) == 0
+
+
+def test_implicit_gradient_matches_finite_differences():
+    torch.set_default_dtype(torch.float32)
+    gm = hanging_square(h=5.0, size=20, angle=-60.0)
+    cfg = D.DrapeConfig(resolution=5.0, max_frames=150)
+    r = D.ClothSolver(gm, FAR, cfg).run()
+    model = D.EnergyModel(gm, FAR, cfg, anchors=gm.attach, anchor_pos=r.x)
+    X = torch.tensor(gm.rest2d, dtype=torch.float64, requires_grad=True)
+    xs = D.equilibrium(model, X, r.x, max_iter=60, tol=1e-6)
+    w = torch.tensor(np.random.default_rng(0).standard_normal(xs.shape))
+    (xs * w).sum().backward()
+    g = X.grad.numpy()
+    assert np.isfinite(g).all() and np.abs(g).max() > 1e-3
+    eps = 1e-4
+    free = np.where(~gm.attach)[0]
+    for vi, ci in [(free[0], 0), (free[len(free) // 2], 1), (free[-1], 0)]:
+        vals = []
+        for s in (1, -1):
+            Xp = X.detach().clone()
+            Xp[vi, ci] += s * eps
+            xp = D.minimize(model, xs, Xp, max_iter=60, tol=1e-6)
+            vals.append(float((xp * w).sum()))
+        fd = (vals[0] - vals[1]) / (2 * eps)
+        assert fd == pytest.approx(g[vi, ci], rel=2e-3, abs=2e-3 * np.abs(g).max())
+
+
+def test_drape_file_on_a_real_garment(tmp_path):
+    from sewnb.config import shared_data_dir
+
+    d = shared_data_dir()
+    if d is None:
+        pytest.skip("shared/data is absent: no real GarmentCode patterns to drape")
+    spec = d / "gcd_samples" / "rand_1MDU61713G" / "rand_1MDU61713G_specification.json"
+    row = dsr.drape_file(spec, cfg=D.DrapeConfig(resolution=4.0, max_frames=250), out_dir=tmp_path)
+    assert "build" not in row["failures"] and "diverged" not in row["failures"]
+    assert (tmp_path / "rand_1MDU61713G" / "rand_1MDU61713G_sim.ply").exists()
+    assert row["vertices"] > 100
+
+
+def test_drape_command_reports_dsr(tmp_path):
+    from sewnb.cli import main
+    from sewnb.pattern import save_pattern
+
+    L = float(B.key_levels(B.MEAN_ALL)["waist"])
+    front = rect("front", 50, 25, T=(-25, L - 15, 25), top_label="lower_interface")
+    back = rect("back", 50, 25, T=(25, L - 15, -20), R=(0, 180, 0), top_label="lower_interface")
+    pat = Pattern("skirt", {"front": front, "back": back},
+                  [Stitch(("front", 1), ("back", 3)), Stitch(("front", 3), ("back", 1))])
+    (tmp_path / "data" / "skirt").mkdir(parents=True)
+    save_pattern(pat, tmp_path / "data" / "skirt" / "skirt_specification.json")
+    out = tmp_path / "report.json"
+    rc = main(["drape", "--data", str(tmp_path / "data"), "--resolution", "4", "--max-frames", "200",
+               "--out", str(tmp_path / "out"), "--json", str(out), "--quiet"])
+    assert rc == 0
+    rep = json.loads(out.read_text())
+    assert rep["samples/value"] == 1 and 0.0 <= rep["dsr/value"] <= 1.0
+    assert (tmp_path / "out" / "skirt" / "skirt_sim.ply").exists()
