@@ -144,3 +144,26 @@ def test_fields_command(tmp_path, capsys):
     flat = json.loads((tmp_path / "f.json").read_text())
     assert flat["0/panels"] == 1 and 0.0 < flat["0/inside_fraction"] < 1.0
     assert main(["fields", "--data", str(tmp_path / "missing")]) == 2
+
+
+def test_fields_widget_reacts_to_controls():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from sewnb.widgets_fields import fields_widget
+
+    from sewnb.pattern import Edge, Panel
+
+    cuff = Panel("cuff", np.array([[0, 0], [12.0, 0], [12.0, 6.0], [0, 6.0]]), [Edge(i, (i + 1) % 4) for i in range(4)])
+    panels = {"demo": F.demo_panel(), "small": cuff}
+    widget, ctl = fields_widget(panels, n_query=400)
+    before = ctl.images["dc"].get_array().copy()
+    assert ctl.counts == (100, 200, 100)
+    ctl.sliders["uniform"].value = 1.0
+    assert ctl.counts[0] > 200 and ctl.redraws == 2
+    assert np.abs(ctl.samples).max() <= 1.0
+    ctl.panel_picker.value = "small"
+    assert ctl.panel is panels["small"] and len(ctl.current["endpoints"]) == 4
+    after = np.asarray(ctl.images["dc"].get_array())
+    assert np.abs(after - before).max() > 0.1
+    assert np.isclose(np.ptp(ctl.current["polygon"][:, 0]), 1.8)     # the cuff fills the square too

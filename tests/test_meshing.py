@@ -182,3 +182,18 @@ def test_fit_latent_to_contour_recovers_contour():
     before = dec(target, z0)[..., 0].abs().mean()
     after = dec(target, z_star)[..., 0].abs().mean()
     assert after < 0.25 * before and after < 0.01
+
+
+def test_meshing_widget_reacts_to_controls():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from sewnb.widgets_fields import meshing_widget
+
+    widget, ctl = meshing_widget({"demo": F.demo_panel()})
+    assert ctl.stages["mesh"].n_edges == 5 and ctl.redraws == 1
+    n = len(ctl.stages["kept_faces"])
+    ctl.resolution.value = 96
+    assert ctl.stages["resolution"] == 96 and len(ctl.stages["kept_faces"]) > 2 * n
+    ctl.eps.value = 0.08
+    assert len(ctl.stages["candidates"]) > 0 and ctl.redraws == 3
