@@ -80,16 +80,20 @@ def grid_mesh(resolution: int = DEFAULT_RESOLUTION):
     return verts, faces
 
 
+def _pad(x_list) -> np.ndarray:
+    """Ragged point sets -> one zero-padded (B, max n, 2) batch."""
+    X = np.zeros((len(x_list), max(1, max(len(x) for x in x_list)), 2))
+    for i, x in enumerate(x_list):
+        X[i, : len(x)] = x
+    return X
+
+
 def _eval_with_grad(field_fn, x_list, dtype):
     """One batched forward pass at ragged point sets; returns per panel (values (n,2), grads (n,2,2))."""
     import torch
 
-    n = max(1, max(len(x) for x in x_list))
-    X = np.zeros((len(x_list), n, 2))
-    for i, x in enumerate(x_list):
-        X[i, : len(x)] = x
     with torch.enable_grad():
-        xt = torch.tensor(X, dtype=dtype, requires_grad=True)
+        xt = torch.tensor(_pad(x_list), dtype=dtype, requires_grad=True)
         out = field_fn(xt)
         gc, = torch.autograd.grad(out[..., 0].sum(), xt, retain_graph=True)
         gp, = torch.autograd.grad(out[..., 1].sum(), xt)
@@ -101,12 +105,8 @@ def _eval(field_fn, x_list, dtype):
     """One batched forward pass (no grad) at ragged point sets -> per panel values (n,2)."""
     import torch
 
-    n = max(1, max(len(x) for x in x_list))
-    X = np.zeros((len(x_list), n, 2))
-    for i, x in enumerate(x_list):
-        X[i, : len(x)] = x
     with torch.no_grad():
-        out = field_fn(torch.tensor(X, dtype=dtype)).double().numpy()
+        out = field_fn(torch.tensor(_pad(x_list), dtype=dtype)).double().numpy()
     return [out[i, : len(x)] for i, x in enumerate(x_list)]
 
 
