@@ -1,13 +1,13 @@
-"""From implicit fields to panel meshes and edges (paper §3.1 "Inference", Eq. 5–7).
+"""From implicit fields to panel meshes and edges (paper §3.1 "Inference", Eq. 5 and 7).
 
 1. A square grid mesh over [-1,1]^2 (two triangles per cell). Faces whose vertices all have
    ``d_c > 0`` are dropped; positive vertices of the remaining (crossing) faces are projected onto
-   the zero level, ``v <- v - d_c(v) ∇d_c(v) / |∇d_c(v)|^2`` (Eq. 5 with the gradient
+   the zero level, ``v <- v - d_c(v) ∇d_c(v) / |∇d_c(v)|^2`` (the projection of §3.1, gradient
    normalised, which is the same step for an exact SDF), iterated ``n_project`` times.
 2. The boundary loop is the chain of unpaired mesh edges, traced in order (CCW). The largest
    connected piece is kept; dropped pieces and extra loops (holes) are counted in ``info``.
 3. Endpoints: ``d_p`` on the same grid, keep ``d_p < eps``, descend ``Δx* = argmin d_p(x+Δx)``
-   (Eq. 6) with the step ``x <- x - d_p ∇d_p / |∇d_p|^2``, cluster with DBSCAN, take cluster
+   (Eq. 5) with the step ``x <- x - d_p ∇d_p / |∇d_p|^2``, cluster with DBSCAN, take cluster
    centres, snap each to the closest point of the loop -> the loop splits into edges.
 4. Eq. 7, differentiable vertices: ``v = v0 - n0 (d_c(v0; z) - d_c(v0; z).detach())`` gives
    ``∂v/∂z = -n0 ∂d_c/∂z`` (MeshSDF's surrogate, no custom autograd function).
