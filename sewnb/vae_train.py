@@ -37,7 +37,7 @@ from .models.vae import PanelVAE, VAEConfig, build_vae, kl_divergence
 _TUTORIAL = {
     "model": VAEConfig(z_dim=32, enc_channels=(32, 64, 128), enc_k=16, enc_stride=4, enc_blocks=1,
                        dec_hidden=128, dec_layers=4, n_freq=6, act="softplus").to_dict(),
-    "train": dict(steps=1500, batch_size=32, lr=1e-3, weight_decay=0.0, lr_schedule="cosine", warmup=50,
+    "train": dict(steps=1000, batch_size=32, lr=1e-3, weight_decay=0.0, lr_schedule="cosine", warmup=50,
                   grad_clip=1.0, val_every=250, ckpt_every=250, log_every=25, seed=0),
     "loss": dict(lambda_grad=0.1, lambda_kl=1e-5, udf_trunc=0.3, n_eik=256),
     "sampling": dict(n_boundary=256, n_query=1024, uniform=0.2, near_boundary=0.55, near_endpoint=0.25,

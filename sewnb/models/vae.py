@@ -2,7 +2,9 @@
 
 * Encoder: a point transformer (:mod:`sewnb.models.point_transformer`) over points sampled
   on the panel boundary in the normalized square (positions only), a linear head to
-  ``mu`` and ``logvar``.
+  ``mu`` and ``logvar``. ``logvar`` starts at ``logvar_offset`` (-8): with log sigma^2 = 0 at
+  initialisation the sampled z is pure N(0, 1) noise and Adam needs thousands of steps to
+  shrink it, so the decoder first learns to ignore z (measured: sdf L1 0.062 after 250 steps).
 * Decoder: an MLP ``f(x, z)`` (Eq. 1). The query ``x`` enters through Fourier features
   ``[x, sin(2^l pi x), cos(2^l pi x)]_{l<L}`` (sharp corners need high frequencies); the latent
   ``z`` conditions **every** hidden layer by FiLM, ``h <- act(W h * (1 + g_l(z)) + b_l(z))``
@@ -39,6 +41,7 @@ class VAEConfig:
     n_freq: int = 6
     act: str = "softplus"      # "softplus" (beta=100) or "silu"
     softplus_beta: float = 100.0
+    logvar_offset: float = -8.0  # added to the encoder's log sigma^2: start with little sampling noise
 
     @classmethod
     def from_dict(cls, d: dict | None) -> "VAEConfig":
@@ -116,7 +119,7 @@ class PanelVAE(nn.Module):
     def encode(self, boundary: torch.Tensor):
         h = self.encoder(boundary)
         mu, logvar = h.chunk(2, dim=-1)
-        return mu, logvar.clamp(-12.0, 6.0)
+        return mu, (logvar + self.cfg.logvar_offset).clamp(-14.0, 6.0)
 
     @staticmethod
     def reparameterize(mu, logvar):
