@@ -8,7 +8,9 @@ The MLP rows use the tutorial preset's FiLM decoder with random weights, added t
 so the zero level is one closed loop of realistic length (timing does not depend on training);
 with ``--checkpoint NAME`` a trained VAE from ``sewnb.checkpoints`` decodes real latents.
 ``--recovery`` meshes every panel of ``shared/data/gcd_samples`` with the exact field and counts
-vertices recovered by UDF descent + DBSCAN (within 1e-4 normalized units) and the loop IoU.
+vertices recovered by UDF descent + DBSCAN (within 1e-4 normalized units) and the loop IoU, then
+converts each mesh to a GarmentCode panel (``mesh_to_panel``): panel IoU in cm, edge-count
+accuracy and self-intersections — the ceiling a learned field can reach with this mesher.
 """
 from __future__ import annotations
 
@@ -84,7 +86,7 @@ def speed_rows(resolutions, batches, checkpoint):
     return rows
 
 
-def recovery_rows(resolution: int):
+def recovery_rows(resolution: int, every: int = 1):
     from shapely.geometry import Polygon
     from tqdm.auto import tqdm
 
@@ -93,9 +95,9 @@ def recovery_rows(resolution: int):
     root = sewnb.config.shared_data_dir()
     if root is None:
         raise SystemExit("shared/data is absent: --recovery needs gcd_samples")
-    files = sorted((root / "gcd_samples").glob("*/*_specification.json"))
-    n_panels = n_vert = n_ok = n_bad_panels = 0
-    ious, t_mesh = [], 0.0
+    files = sorted((root / "gcd_samples").glob("*/*_specification.json"))[::every]
+    n_panels = n_vert = n_ok = n_bad_panels = n_same_edges = n_selfx = 0
+    ious, panel_ious, t_mesh = [], [], 0.0
     for f in tqdm(files, desc="recovery", unit="pattern"):
         pat = load_pattern(f)
         panels = [pat.panels[n] for n in pat.panel_order]
@@ -112,10 +114,18 @@ def recovery_rows(resolution: int):
             n_bad_panels += ok < len(ends)
             A, B = Polygon(field.polygons[j]).buffer(0), Polygon(m.boundary()).buffer(0)
             ious.append(A.intersection(B).area / A.union(B).area)
+            true = panels[j]
+            rec = M.mesh_to_panel(m, field.frames[j], true.name, ccw=true.is_ccw)
+            n_same_edges += rec.n_edges == true.n_edges
+            n_selfx += rec.self_intersects()
+            A, B = Polygon(true.polygon(0.5)).buffer(0), Polygon(rec.polygon(0.5)).buffer(0)
+            panel_ious.append(A.intersection(B).area / A.union(B).area)
         n_panels += len(panels)
     return [dict(patterns=len(files), panels=n_panels, vertices=n_vert, recovered=n_ok,
                  panels_with_miss=n_bad_panels, loop_iou_min=float(np.min(ious)),
-                 loop_iou_mean=float(np.mean(ious)), resolution=resolution,
+                 loop_iou_mean=float(np.mean(ious)), panel_iou_mean=float(np.mean(panel_ious)),
+                 panel_iou_min=float(np.min(panel_ious)), edge_count_acc=n_same_edges / n_panels,
+                 self_intersecting=n_selfx, resolution=resolution,
                  ms_per_panel_exact=1000 * t_mesh / n_panels)]
 
 
@@ -125,11 +135,13 @@ def main():
     ap.add_argument("--batch", type=int, nargs="+", default=[1, 16])
     ap.add_argument("--checkpoint", default=None, help="a VAE checkpoint name in data_samples/checkpoints")
     ap.add_argument("--recovery", action="store_true", help="vertex recovery on every real GCD panel")
+    ap.add_argument("--every", type=int, default=1, help="with --recovery: every N-th pattern only")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     env = sewnb.setup(0)
     if args.recovery:
-        emit(recovery_rows(args.resolution[-1]), title="DBSCAN endpoint recovery, exact fields, all GCD panels",
+        emit(recovery_rows(args.resolution[-1], args.every),
+             title="DBSCAN endpoint recovery and decoded panels, exact fields, GCD panels",
              json_path=args.json)
         return
     emit(speed_rows(args.resolution, args.batch, args.checkpoint),
