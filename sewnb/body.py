@@ -438,15 +438,15 @@ class MeshBody:
         """Distance to dense surface samples, signed by the nearest sample's normal. Within
         ``band`` cm a dense KD-tree; farther a coarse one (a KD-tree query far from a surface
         sampled this densely is pathologically slow)."""
-        from scipy.spatial import cKDTree
+        from .spatial import kdtree
 
         p = np.asarray(p, np.float64)
         pts, nrm = surface_samples(self.trimesh, n_samples, seed=0)
-        d, j = cKDTree(pts).query(p, distance_upper_bound=band)
+        d, j = kdtree(pts).query(p, distance_upper_bound=band)
         far = ~np.isfinite(d)
         if far.any():
             step = max(1, n_samples // 20_000)
-            d[far], jf = cKDTree(pts[::step]).query(p[far])
+            d[far], jf = kdtree(pts[::step]).query(p[far])
             j[far] = jf * step
         sign = np.sign(((p - pts[j]) * nrm[j]).sum(1))
         sign[sign == 0] = 1

@@ -88,6 +88,14 @@ class Environment:
         p.text(self.report())
 
 
+_FLUSH_DENORMAL = {"on": False}
+
+
+def flush_denormal_requested() -> bool:
+    """Whether :func:`setup` turned flush-to-zero on (code that must turn it off restores this)."""
+    return _FLUSH_DENORMAL["on"]
+
+
 def seed_everything(seed: int) -> None:
     import torch
 
@@ -109,7 +117,7 @@ def setup(seed: int = 0, verbose: bool = True) -> Environment:
     n = threads()
     torch.set_num_threads(n)
     # Softplus(beta=100) MLPs produce denormals; this CPU is ~10x slower on them.
-    torch.set_flush_denormal(True)
+    _FLUSH_DENORMAL["on"] = bool(torch.set_flush_denormal(True))
     versions = {
         "sewnb": __version__,
         "python": platform.python_version(),

@@ -111,7 +111,7 @@ class Polyline:
     closest-segment queries (:meth:`closest`). Build once, query many times."""
 
     def __init__(self, points, closed: bool = True):
-        from scipy.spatial import cKDTree
+        from .spatial import kdtree
 
         poly = np.asarray(points, dtype=np.float64)
         loop = np.vstack([poly, poly[:1]]) if closed else poly
@@ -121,7 +121,7 @@ class Polyline:
         self.a = self.dense if closed else self.dense[:-1]
         self.b = np.roll(self.dense, -1, 0) if closed else self.dense[1:]
         self.step = float(np.linalg.norm(self.b - self.a, axis=1).max(initial=0.0))  # bounds the ball
-        self.tree = cKDTree(self.dense)
+        self.tree = kdtree(self.dense)
 
     def closest(self, points):
         """Exact ``(dist (N,), a (N,2), b (N,2))``: distance and closest segment of every point.

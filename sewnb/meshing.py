@@ -175,10 +175,10 @@ def weld(verts: np.ndarray, faces: np.ndarray, tol: float):
     degenerate faces and unused vertices. Returns (vertices, faces)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
+    from .spatial import kdtree
 
     used = np.unique(faces)
-    pairs = cKDTree(verts[used]).query_pairs(tol, output_type="ndarray")
+    pairs = kdtree(verts[used]).query_pairs(tol, output_type="ndarray")
     n = len(used)
     g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     _, rep = connected_components(g, directed=False)
@@ -298,6 +298,7 @@ def snap_to_loop(vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, cent
     attached endpoints whose nearest loop vertex is joined to it by a path with the smallest
     max |d_c| (the collapsed notch, where d_c stays ~0); without, to the span where inserting it
     adds the least length (``|a-c| + |c-b| - |a-b|``).
+    A centre outside the mesh farther than ``4 reach`` belongs to a dropped piece and is skipped.
     Returns ``(vertices, faces, loop, endpoint_pos, centres)``: sorted loop positions and the
     centres (exact positions) in the same order.
     """
@@ -312,6 +313,8 @@ def snap_to_loop(vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, cent
         far = d > 1e-9 * max(reach, 1e-12) and d < 4 * reach and outside
         if not outside and d > 2 * reach:
             deep.append(c)
+            continue
+        if outside and d >= 4 * reach:   # an endpoint of a dropped piece, not of this panel
             continue
         near_v, other_v = (ia, ib) if t < 0.5 else (ib, ia)
         target = c if (d < reach or far) else foot
@@ -444,7 +447,9 @@ def _finish(s, cluster_eps, min_samples, converge_tol) -> PanelMesh:
     centres = _cluster_centres(s["pts"][ok], cluster_eps, min_samples)
     info["n_clusters"] = len(centres)
     info["converged"] = s["pts"][ok]
-    verts, faces, loop, pos, centres = snap_to_loop(verts, faces, loop, centres, reach=s["h"], sdf_grid=s["dc"])
+    verts, faces, loop, pos, kept = snap_to_loop(verts, faces, loop, centres, reach=s["h"], sdf_grid=s["dc"])
+    info["n_dropped_endpoints"] = len(centres) - len(kept)
+    centres = kept
     return PanelMesh(verts, faces, loop, verts[loop[pos]].copy(), pos, centres, info)
 
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
-from scipy.spatial import cKDTree
+from .spatial import kdtree
 
 
 def _polygon(points):
@@ -55,8 +55,8 @@ def resample_closed(points, spacing: float | None = None, n: int | None = None) 
 def boundary_chamfer(a, b, spacing: float = 0.25) -> float:
     """Symmetric Chamfer distance (cm) between two closed outlines, resampled every ``spacing`` cm."""
     ra, rb = resample_closed(a, spacing), resample_closed(b, spacing)
-    da = cKDTree(rb).query(ra)[0]
-    db = cKDTree(ra).query(rb)[0]
+    da = kdtree(rb).query(ra)[0]
+    db = kdtree(ra).query(rb)[0]
     return float(0.5 * (da.mean() + db.mean()))
 
 
