@@ -197,3 +197,16 @@ def test_meshing_widget_reacts_to_controls():
     assert ctl.stages["resolution"] == 96 and len(ctl.stages["kept_faces"]) > 2 * n
     ctl.eps.value = 0.08
     assert len(ctl.stages["candidates"]) > 0 and ctl.redraws == 3
+
+
+def test_two_pieces_keep_the_largest_and_report_the_rest():
+    big = np.array([[-0.9, -0.9], [0.2, -0.9], [0.2, 0.6], [-0.9, 0.6]])
+    small = np.array([[0.5, 0.5], [0.8, 0.5], [0.8, 0.8], [0.5, 0.8]])
+    fa, fb = F.ExactField([(big, big)]), F.ExactField([(small, small)])
+
+    def union(x):            # min of two SDFs/UDFs: a field whose zero level has two loops
+        return torch.minimum(fa(x), fb(x))
+
+    m = M.extract_meshes(union, 1, resolution=64)[0]
+    assert m.info["n_dropped_components"] == 1 and m.n_edges == 4 and m.info["n_dropped_endpoints"] == 4
+    assert iou(big, m.boundary()) > 0.999
