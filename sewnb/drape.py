@@ -55,6 +55,7 @@ class DrapeConfig:
     friction: float = 0.5      # Coulomb coefficient
     close_speed: float = 1.5   # cm per frame, seam closing
     max_step: float = 2.0      # cm, displacement cap per frame
+    collide_while_closing: bool = True  # False: seam vertices pass through the body while closing, then push-out (measured worse)
     min_close_frames: int = 15
     max_frames: int = 400
     static_move: float = 0.03  # cm per 1/30 s (GarmentCodeData: per frame), scaled by dt
@@ -185,6 +186,7 @@ class ClothSolver:
         else:
             A = sp.csr_matrix((0, V))
         self.A = A
+        self.seam_vertices = np.unique(gm.seams) if S else np.zeros(0, np.int64)
         K = K + c.seam * (A.T @ A)
         self.att = gm.attach.astype(float) * c.attach
         self.solve = _factorize(sp.diags(self.mass / c.dt**2) + sp.diags(self.att) + K)
@@ -263,6 +265,8 @@ class ClothSolver:
             y = x + c.dt * v
             y[:, 1] -= c.dt**2 * g
             closing = frame < close
+            if frame == close and not c.collide_while_closing:
+                x = self.push_out(x)  # seams closed through the body: back to the nearest surface
             # seam gaps shrink linearly to zero; no gravity and no friction while closing
             rhs_fixed = mh * y + c.seam * (self.A.T @ (gap0 * s))
             solve, mu = self.solve, (0.0 if closing else c.friction)
@@ -273,7 +277,12 @@ class ClothSolver:
                 att[:, 1] = y_att
                 rhs = rhs_fixed + self._rhs_stretch(xn) + self.att[:, None] * att
                 xn = solve(rhs)
-                xn, hit = self._collide(xn, x, d_start, mu)
+                if c.collide_while_closing or not closing:
+                    xn, hit = self._collide(xn, x, d_start, mu)
+                else:  # only the seam vertices may pass through the body while closing
+                    keep = xn[self.seam_vertices].copy()
+                    xn, hit = self._collide(xn, x, d_start, mu)
+                    xn[self.seam_vertices] = keep
             if not np.isfinite(xn).all() or np.abs(xn).max() > 1e4:
                 bar.close()
                 return DrapeResult(x, frames, False, True, time.time() - t0, float("nan"), 1.0, hist, hit)
@@ -359,7 +368,7 @@ class EnergyModel:
 
 
 def minimize(model: EnergyModel, x0: torch.Tensor, rest2d: torch.Tensor, max_iter: int = 100, tol: float = 1e-7,
-             cg_iters: int = 300):
+             cg_iters: int = 100):
     """Newton-CG with backtracking (Armijo) on the energy from ``x0``; stops when the largest
     force component is below ``tol``. Returns x* (no graph)."""
     x = x0.detach().clone().to(model.dtype)
@@ -377,7 +386,7 @@ def minimize(model: EnergyModel, x0: torch.Tensor, rest2d: torch.Tensor, max_ite
         gp = float((p * g.detach()).sum())
         if not gp < 0:
             p, gp = -g.detach(), -float((g * g).sum())
-        e0, step = float(e), 1.0
+        e0, step = float(e.detach()), 1.0
         with torch.no_grad():
             while step > 1e-10:
                 xn = x + step * p
@@ -428,7 +437,7 @@ class _Equilibrium(torch.autograd.Function):
             X = rest2d.clone().requires_grad_(True)
             (gx,) = torch.autograd.grad(ctx.model(x, X), x, create_graph=True)
             hvp = lambda v: torch.autograd.grad(gx, x, v, retain_graph=True)[0]  # noqa: E731
-            w = conjugate_gradient(hvp, g.to(x.dtype), reg=ctx.reg)
+            w = conjugate_gradient(hvp, g.to(x.dtype), iters=300, reg=ctx.reg)
             (gX,) = torch.autograd.grad(gx, X, w)
         gX = -gX
         if not torch.isfinite(gX).all():

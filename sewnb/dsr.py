@@ -108,7 +108,7 @@ def check(gm, result, sdf_grid, th: Thresholds | None = None) -> dict:
     return row
 
 
-def drape_file(path, body=None, cfg=None, out_dir=None) -> dict:
+def drape_file(path, body=None, cfg=None, out_dir=None, grid_spacing: float = 1.0) -> dict:
     """Load, triangulate, drape and check one GarmentCode spec; never raises for bad input
     (a build failure is a failed sample). Writes the welded mesh to ``out_dir`` if given."""
     from pathlib import Path
@@ -132,7 +132,7 @@ def drape_file(path, body=None, cfg=None, out_dir=None) -> dict:
     from .body import load_body
 
     body = load_body() if body is None else body
-    grid = body.grid(1.0)
+    grid = body.grid(grid_spacing)
     try:
         result = ClothSolver(gm, grid, cfg).run()
     except SewnbError as e:

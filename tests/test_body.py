@@ -8,9 +8,13 @@ from sewnb import body as B
 from sewnb.errors import ConfigError
 
 
-@pytest.fixture(autouse=True)
-def _cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("SEWNB_CACHE", str(tmp_path / "cache"))
+@pytest.fixture(autouse=True, scope="module")
+def _cache(tmp_path_factory):
+    """One fresh SDF cache per test module (grids are baked once, not per test)."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("SEWNB_CACHE", str(tmp_path_factory.mktemp("cache")))
+    yield
+    mp.undo()
 
 
 def test_sdf_sign_and_unit_gradient():

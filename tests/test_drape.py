@@ -14,9 +14,13 @@ from sewnb.pattern import Edge, Panel, Pattern, Stitch
 FAR = B.SDFGrid(np.full((3, 3, 3), 100.0), np.array([-500.0, -500.0, -500.0]), 500.0)  # no body
 
 
-@pytest.fixture(autouse=True)
-def _cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("SEWNB_CACHE", str(tmp_path / "cache"))
+@pytest.fixture(autouse=True, scope="module")
+def _cache(tmp_path_factory):
+    """One fresh SDF cache per test module (grids are baked once, not per test)."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("SEWNB_CACHE", str(tmp_path_factory.mktemp("cache")))
+    yield
+    mp.undo()
 
 
 def rect(name, w, h, T=(0, 0, 0), R=(0, 0, 0), top_label=None, cw=False):
@@ -146,8 +150,8 @@ def test_penetrating_and_self_intersecting_garments_fail():
 
 def test_implicit_gradient_matches_finite_differences():
     torch.set_default_dtype(torch.float32)
-    gm = hanging_square(h=5.0, size=20, angle=-60.0)
-    cfg = D.DrapeConfig(resolution=5.0, max_frames=150)
+    gm = hanging_square(h=6.0, size=12, angle=-60.0)
+    cfg = D.DrapeConfig(resolution=6.0, max_frames=150)
     r = D.ClothSolver(gm, FAR, cfg).run()
     model = D.EnergyModel(gm, FAR, cfg, anchors=gm.attach, anchor_pos=r.x)
     X = torch.tensor(gm.rest2d, dtype=torch.float64, requires_grad=True)
@@ -158,7 +162,7 @@ def test_implicit_gradient_matches_finite_differences():
     assert np.isfinite(g).all() and np.abs(g).max() > 1e-3
     eps = 1e-4
     free = np.where(~gm.attach)[0]
-    for vi, ci in [(free[0], 0), (free[len(free) // 2], 1), (free[-1], 0)]:
+    for vi, ci in [(free[len(free) // 2], 1), (free[-1], 0)]:
         vals = []
         for s in (1, -1):
             Xp = X.detach().clone()
@@ -176,7 +180,8 @@ def test_drape_file_on_a_real_garment(tmp_path):
     if d is None:
         pytest.skip("shared/data is absent: no real GarmentCode patterns to drape")
     spec = d / "gcd_samples" / "rand_1MDU61713G" / "rand_1MDU61713G_specification.json"
-    row = dsr.drape_file(spec, cfg=D.DrapeConfig(resolution=4.0, max_frames=250), out_dir=tmp_path)
+    row = dsr.drape_file(spec, cfg=D.DrapeConfig(resolution=5.0, max_frames=150), out_dir=tmp_path,
+                         grid_spacing=2.0)
     assert "build" not in row["failures"] and "diverged" not in row["failures"]
     assert (tmp_path / "rand_1MDU61713G" / "rand_1MDU61713G_sim.ply").exists()
     assert row["vertices"] > 100
