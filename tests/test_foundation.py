@@ -66,12 +66,17 @@ def test_table_and_flat_json(tmp_path, capsys):
     assert json.loads((tmp_path / "r.json").read_text())["overall/iou"] == 0.9
 
 
-def test_cli_help_for_every_command():
-    from sewnb.cli import build_parser
+def test_cli_help_for_every_command(capsys):
+    from sewnb.cli import build_parser, main
 
     parser = build_parser()
     sub = next(a for a in parser._actions if a.dest == "command")
     assert "info" in sub.choices and "tutorial" in sub.choices
     for name in sub.choices:
-        r = subprocess.run([sys.executable, "-m", "sewnb", name, "--help"], capture_output=True, text=True, timeout=120)
-        assert r.returncode == 0 and "usage:" in r.stdout, (name, r.stderr[-500:])
+        with pytest.raises(SystemExit) as e:
+            main([name, "--help"])
+        assert e.value.code == 0
+        assert capsys.readouterr().out.startswith(f"usage: python -m sewnb {name}"), name
+    # and once for real through the interpreter
+    r = subprocess.run([sys.executable, "-m", "sewnb", "--help"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "info" in r.stdout
