@@ -4,8 +4,9 @@ Candidates, simplest first: ``line``, ``circle`` (an arc through both endpoints:
 parameter, the centre offset along the chord's bisector), ``quadratic`` and ``cubic`` Béziers
 (least-squares control points with the endpoints fixed, refined by re-projecting the points
 onto the curve). The first candidate whose symmetric Hausdorff distance to the points is within
-``max(tol, rel_tol * chord)`` wins; if none does, the cubic is kept (the closest the format
-offers to a polyline). Parameters use GarmentCode's *relative* convention (DESIGN.md §5), so
+``max(tol, rel_tol * chord)`` wins; if none does, the candidate with the smallest error is kept
+(usually the cubic, the closest the format offers to a polyline; a line when the points are
+noise the cubic would chase). Parameters use GarmentCode's *relative* convention (DESIGN.md §5), so
 ``sewnb.pattern.geometry.curve_points(kind, params, s, e, t)`` reproduces the fitted curve.
 """
 from __future__ import annotations
@@ -142,5 +143,5 @@ def fit_edge(points, tol: float = 0.3, rel_tol: float = 0.005, kinds=ORDER) -> E
         fit = EdgeFit(kind, params, curve_error(kind, params, p))
         if fit.error <= thr:
             return fit
-        best = fit if best is None or kind == "cubic" else best
+        best = fit if best is None or fit.error < best.error else best
     return best

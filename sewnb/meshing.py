@@ -295,8 +295,9 @@ def snap_to_loop(vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, cent
     A centre *inside* the mesh farther than ``2 reach`` from the loop is the tip of a notch
     narrower than a cell (a dart): "closest" is ambiguous there (the neighbouring dart's notch
     may be as close). With ``sdf_grid`` (d_c on the grid) it goes to the span between two
-    attached endpoints whose nearest loop vertex is joined to it by a path with the smallest
-    max |d_c| (the collapsed notch, where d_c stays ~0); without, to the span where inserting it
+    attached endpoints whose nearest loop vertex is joined to it by a straight path with the
+    smallest max |d_c| (the collapsed notch, where d_c stays ~0, even when a long dart left only a
+    stub in the mesh and another edge is nearer); without, to the span where inserting it
     adds the least length (``|a-c| + |c-b| - |a-b|``).
     A centre outside the mesh farther than ``4 reach`` belongs to a dropped piece and is skipped.
     Returns ``(vertices, faces, loop, endpoint_pos, centres)``: sorted loop positions and the
@@ -356,7 +357,7 @@ def snap_to_loop(vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, cent
             near = np.array([dl[sp].min() if len(sp) else np.inf for sp in spans])
             if sdf_grid is not None:   # the collapsed notch: |d_c| stays small from c to its loop end
                 cost = np.full(len(spans), np.inf)
-                for k in np.flatnonzero(near <= np.min(near) + 8 * reach):
+                for k in np.flatnonzero(np.isfinite(near)):
                     v = vertices[loop[spans[k][np.argmin(dl[spans[k]])]]]
                     seg = c + np.linspace(0, 1, 24)[:, None] * (v - c)
                     cost[k] = np.abs(_bilinear(sdf_grid, seg)).max() + 1e-3 * near[k]
@@ -476,9 +477,10 @@ def mesh_to_panel(mesh: PanelMesh, frame, name: str, fit: bool = True, ccw: bool
     (``mesh.centres``) rather than their loop vertices (exact where the grid cut a dart tip).
     ``ccw=False`` writes the loop clockwise (GarmentCode back panels). The loop starts at the
     corner nearest the frame's origin (GarmentCode puts vertex 0 there). Fewer than 3 detected
-    endpoints are completed by splitting the longest edges.
+    endpoints are completed by splitting the longest edges. Edges shorter than two grid cells
+    are written as lines (the grid cannot resolve their shape).
     """
-    from .edge_fit import fit_edge
+    from .edge_fit import ORDER, fit_edge
     from .errors import PatternError
     from .pattern import Edge, Panel
 
@@ -500,7 +502,8 @@ def mesh_to_panel(mesh: PanelMesh, frame, name: str, fit: bool = True, ccw: bool
     # a corner far from its loop vertex (a dart tip the grid did not resolve): loop points of its
     # two edges closer to that vertex than twice the gap zigzag in the unresolved notch; leave them out
     gap = np.linalg.norm(verts - pts[pos], axis=1)
-    detached = gap > 2 * mesh.info.get("cell", 0.0) * frame.scale
+    cell_cm = mesh.info.get("cell", 0.0) * frame.scale
+    detached = gap > 2 * cell_cm
     K = len(pos)
     kw = dict(translation=np.zeros(3) if translation is None else translation,
               rotation=np.zeros(3) if rotation is None else rotation, label=label)
@@ -524,7 +527,8 @@ def mesh_to_panel(mesh: PanelMesh, frame, name: str, fit: bool = True, ccw: bool
         p[0], p[-1] = verts[k], verts[(k + 1) % K]
         keep[0] = keep[-1] = True
         p = p[keep]
-        f = fit_edge(p, tol=tol_cm, rel_tol=rel_tol)
+        short = np.linalg.norm(p[-1] - p[0]) < 2 * cell_cm    # below the grid: shape not resolved
+        f = fit_edge(p, tol=tol_cm, rel_tol=rel_tol, kinds=("line",) if short else ORDER)
         edges.append(Edge(k, (k + 1) % K, f.kind, f.params))
     return Panel(name, verts, edges, **kw)
 
