@@ -17,7 +17,9 @@ import torch
 
 from . import metrics as M
 
-MESH_DEFAULTS = dict(resolution=128, eps=0.03, converge_tol=0.015)
+# endpoint thresholds for *learned* fields (their d_p cone tips are rounded), chosen on 32 panels of the
+# generated validation split (not on real GCD): edge-count accuracy 0.19 vs 0.03 with the mesher defaults
+MESH_DEFAULTS = dict(resolution=128, eps=0.06, converge_tol=0.04, cluster_eps=0.04)
 
 
 def encode(model, dataset, idx=None, batch_size: int = 64) -> torch.Tensor:
