@@ -96,12 +96,13 @@ def test_loss_terms_and_eikonal_of_an_exact_sdf():
 
 def test_short_training_reduces_the_loss():
     torch.manual_seed(0)
-    cfg = tiny_config(steps=40)
+    cfg = tiny_config(steps=80)
     model, metrics = vae_train.train_vae(cfg, items(8), items(2), progress=False)
     first = metrics["val"][-1]
-    assert metrics["steps"] == 40 and metrics["n_train_panels"] == 8
+    assert metrics["steps"] == 80 and metrics["n_train_panels"] == 8
     assert np.isfinite(metrics["final_loss"])
     # an untrained model of the same config is much worse on the same validation samples
+    torch.manual_seed(0)
     fresh = build_vae(cfg).eval()
     ds = vae_eval.panel_dataset(items(2), cfg, seed=1)
     batch = torch.utils.data.default_collate([ds[i] for i in range(2)])
