@@ -55,6 +55,26 @@ def score_panel(mesh, frame, panel) -> dict:
             "endpoint_cm": M.endpoint_error(frame.to_cm(mesh.endpoints), true_ends)}
 
 
+def _one_by_one(model, z, mesh_kw):
+    """Mesh panels one at a time; a panel whose meshing raises gets ``None`` and its error text."""
+    meshes, errors, total = [], [], 0.0
+    for k in range(len(z)):
+        try:
+            (m,), sec = decode_meshes(model, z[k:k + 1], mesh_kw)
+            meshes.append(m)
+            errors.append(None)
+            total += sec
+        except Exception as e:  # noqa: BLE001 -- reported per panel, counted as empty
+            meshes.append(None)
+            errors.append(f"{type(e).__name__}: {e}")
+    return meshes, total, errors
+
+
+def _failed(panel) -> dict:
+    return dict(n_edges_true=int(panel.n_edges), n_edges_pred=0, empty=True, iou=0.0,
+                chamfer_cm=float("nan"), endpoint_cm=float("nan"))
+
+
 def reconstruct(model, dataset, batch_size: int = 16, mesh_kw: dict | None = None, progress: bool = True,
                 keep_meshes: bool = False):
     """Per-panel result rows (and meshes if ``keep_meshes``) for every panel of a
@@ -68,11 +88,16 @@ def reconstruct(model, dataset, batch_size: int = 16, mesh_kw: dict | None = Non
         idx = np.arange(i, min(i + batch_size, len(dataset)))
         z = encode(model, dataset, idx)
         with torch.enable_grad():
-            ms, sec = decode_meshes(model, z, mesh_kw)
-        for j, m in zip(idx, ms):
+            try:
+                ms, sec = decode_meshes(model, z, mesh_kw)
+                errors = [None] * len(idx)
+            except Exception:  # a mesher failure on one panel must not abort a whole evaluation
+                ms, sec, errors = _one_by_one(model, z, mesh_kw)
+        for j, m, err in zip(idx, ms, errors):
             pat, name = dataset.names[j]
-            rows.append(dict(pattern=pat, panel=name, family=M.panel_family(name),
-                             **score_panel(m, dataset.frames[j], dataset.panels[j]), seconds=sec / len(idx)))
+            score = score_panel(m, dataset.frames[j], dataset.panels[j]) if m is not None else _failed(dataset.panels[j])
+            rows.append(dict(pattern=pat, panel=name, family=M.panel_family(name), **score,
+                             seconds=sec / len(idx), error=err))
             if keep_meshes:
                 meshes.append(m)
         bar.update(len(idx))
@@ -92,6 +117,7 @@ def summarize(rows: list[dict]) -> list[dict]:
                 "edge_acc": M.edge_count_accuracy([r["n_edges_pred"] for r in rs], [r["n_edges_true"] for r in rs]),
                 "endpoint_med_cm": float(np.nanmedian(ep)) if np.isfinite(ep).any() else float("nan"),
                 "empty": int(sum(r["empty"] for r in rs)),
+                "mesh_errors": int(sum(r.get("error") is not None for r in rs)),
                 "ms_per_panel": 1000 * float(np.mean([r["seconds"] for r in rs]))}
 
     if not rows:

@@ -79,6 +79,9 @@ def run(args) -> int:
         for name in pat.panel_order:
             orig, mesh, frame = pat.panels[name], meshes[k], ds.frames[k]
             k += 1
+            if mesh is None:
+                failed.append({"pattern": pat.name, "panel": name, "error": rows[k - 1]["error"]})
+                continue
             try:
                 decoded[name] = mesh_to_panel(mesh, frame, name, fit=True, ccw=orig.is_ccw,
                                               translation=orig.translation, rotation=orig.rotation, label=orig.label)
