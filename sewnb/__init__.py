@@ -4,8 +4,9 @@ __version__ = "0.1.0"
 
 from .config import by_mode, cache_dir, checkpoint_dir, data_dir, is_quick, run_mode, setup  # noqa: E402
 from .errors import CheckpointError, ConfigError, PatternError, SewnbError  # noqa: E402
+from .tour import key  # noqa: E402
 
 __all__ = [
-    "setup", "run_mode", "is_quick", "by_mode", "data_dir", "checkpoint_dir", "cache_dir",
+    "setup", "key", "run_mode", "is_quick", "by_mode", "data_dir", "checkpoint_dir", "cache_dir",
     "SewnbError", "PatternError", "CheckpointError", "ConfigError",
 ]
