@@ -10,7 +10,10 @@ Cloth model (cm, g, s), rest shape = the 2D panels (:class:`sewnb.panel_mesh.Gar
   ``g_c`` shrinks to zero while the garment closes (GarmentCode-style sewing);
 * gravity, attachments (``lower_interface`` / ``strapless_top`` vertices held at their height
   by springs while the garment settles), body collision at a thickness ``eps`` against an SDF
-  grid with Coulomb friction.
+  grid with Coulomb friction;
+* cloth-cloth contact: vertices closer than ``self_distance`` that are more than two rings apart
+  in the mesh (seams count as edges) are pushed apart (KD-tree pairs), before the body
+  collision of every local/global iteration, so folds and layers do not pass through each other.
 
 Solver: projective dynamics (Liu et al. 2013) with implicit Euler frames: per frame a few
 local (polar projections) / global (one prefactored sparse solve per axis) iterations, then
@@ -57,6 +60,11 @@ class DrapeConfig:
     max_step: float = 2.0      # cm, displacement cap per frame
     collide_while_closing: bool = True  # False: seam vertices pass through the body while closing, then push-out (measured worse)
     min_close_frames: int = 15
+    erode: float = 0.0         # cm: body shrunk by this while seams close, then grown back (8: measured worse on 8 GCD garments)
+    grow_frames: int = 30      # frames over which the eroded body grows back to full size
+    erode_from_y: float = 90.0     # cm: erosion ramps in over 10 cm above this height (upper torso) ...
+    erode_half_width: float = 20.0  # cm: ... and within this |x| (0.55 shoulder width; limbs keep their size)
+    self_distance: float = 1.5  # cm: cloth-cloth repulsion between vertices > 2 rings apart (0: off)
     max_frames: int = 400
     static_move: float = 0.03  # cm per 1/30 s (GarmentCodeData: per frame), scaled by dt
     static_fraction: float = 0.015
@@ -204,28 +212,30 @@ class ClothSolver:
         contrib = self._wB[:, :, None, 0] * R[:, None, :, 0] + self._wB[:, :, None, 1] * R[:, None, :, 1]  # (T,3v,3k)
         return self._scatter @ contrib.reshape(-1, 3)
 
-    def _collide(self, x, x_start, d_start=None, friction=None):
+    def _collide(self, x, x_start, d_start=None, friction=None, erode=0.0):
         """Collision response: displacement capped at ``max_step`` per frame; a vertex that
         crossed the surface during the frame goes back along its path to the crossing
         (continuous collision, no tunnelling through thin limbs); vertices closer than eps
         are projected out along the SDF normal, with Coulomb friction on the tangential
-        displacement of the frame."""
+        displacement of the frame. ``erode`` shrinks the body (collision against ``d + erode``)."""
         c = self.cfg
         mu = c.friction if friction is None else friction
+        eps = c.thickness - np.broadcast_to(np.asarray(erode, float), (len(x),))
+        erode = c.thickness - eps
         step = x - x_start
         ln = np.linalg.norm(step, axis=1, keepdims=True)
         x = x_start + step * np.minimum(1.0, c.max_step / np.maximum(ln, 1e-12))
         d, n = self.grid.query(x)
-        hit = d < c.thickness
+        hit = d < eps
         if d_start is not None:
-            cross = hit & (d_start >= c.thickness) & (d < 0)
+            cross = hit & (d_start >= eps) & (d < -erode)
             if cross.any():
-                t = np.clip((d_start[cross] - c.thickness) / np.maximum(d_start[cross] - d[cross], 1e-9), 0, 1)
+                t = np.clip((d_start[cross] - eps[cross]) / np.maximum(d_start[cross] - d[cross], 1e-9), 0, 1)
                 x[cross] = x_start[cross] + t[:, None] * (x[cross] - x_start[cross])
                 d[cross], n[cross] = self.grid.query(x[cross])
         if hit.any():
             nh = n[hit] / np.maximum(np.linalg.norm(n[hit], axis=1, keepdims=True), 1e-9)
-            pen = np.maximum(c.thickness - d[hit], 0.0)
+            pen = np.maximum(eps[hit] - d[hit], 0.0)
             xh = x[hit] + pen[:, None] * nh
             dx = xh - x_start[hit]
             tang = dx - (dx * nh).sum(1, keepdims=True) * nh
@@ -233,6 +243,52 @@ class ClothSolver:
             scale = np.where(tl <= mu * pen, 1.0, mu * pen / np.maximum(tl, 1e-12))
             x[hit] = xh - scale[:, None] * tang
         return x, hit
+
+    def _ring2(self):
+        """Sparse (V, V) pattern of vertex pairs at most 2 edges apart (mesh edges and seam rows)."""
+        if getattr(self, "_r2", None) is None:
+            V = self.gm.n_vertices
+            e = self.gm.edges()
+            if len(self.gm.seams):
+                i, j, k = self.gm.seams.T
+                e = np.concatenate([e, np.stack([i, j], 1), np.stack([i, k], 1)])
+            A = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(V, V)).tocsr()
+            A = (A + A.T + sp.identity(V, format="csr")).astype(bool).astype(np.int8)
+            self._r2 = (A @ A).astype(bool).tocsr()
+        return self._r2
+
+    def self_repel(self, x):
+        """Cloth-cloth contact: vertex pairs closer than ``self_distance`` that are not mesh
+        neighbours (> 2 rings apart) are pushed apart symmetrically to that distance."""
+        from .spatial import kdtree
+
+        r = self.cfg.self_distance
+        pairs = kdtree(x).query_pairs(r, output_type="ndarray")
+        if len(pairs) == 0:
+            return x
+        near = np.asarray(self._ring2()[pairs[:, 0], pairs[:, 1]]).ravel()
+        pairs = pairs[~near]
+        if len(pairs) == 0:
+            return x
+        d = x[pairs[:, 1]] - x[pairs[:, 0]]
+        ln = np.linalg.norm(d, axis=1, keepdims=True)
+        push = 0.5 * (r - ln) * d / np.maximum(ln, 1e-9)
+        dx = np.zeros_like(x)
+        np.add.at(dx, pairs[:, 0], -push)
+        np.add.at(dx, pairs[:, 1], push)
+        cnt = np.bincount(pairs.reshape(-1), minlength=len(x))[:, None]
+        return x + dx / np.maximum(cnt, 1)
+
+    def erosion(self, x, r: float) -> np.ndarray | float:
+        """Per-vertex erosion depth: ``r`` on the upper torso (where shoulder seams must cross
+        the body to close), tapering to 0 over 10 cm below ``erode_from_y`` and 4 cm inside
+        ``erode_half_width``; limbs and legs are never eroded (they would vanish)."""
+        if r <= 0:
+            return 0.0
+        c = self.cfg
+        wy = np.clip((x[:, 1] - c.erode_from_y) / 10.0, 0.0, 1.0)
+        wx = np.clip((c.erode_half_width - np.abs(x[:, 0])) / 4.0, 0.0, 1.0)
+        return r * wy * wx
 
     def push_out(self, x):
         """Move vertices that start inside the body (or closer than eps) out along the normal."""
@@ -253,6 +309,7 @@ class ClothSolver:
         v = np.zeros_like(x)
         gap0 = self.A @ x
         close = max(c.min_close_frames, int(np.ceil(np.linalg.norm(gap0, axis=1).max(initial=0) / c.close_speed)))
+        grow = max(1, c.grow_frames) if c.erode > 0 else 0
         y_att = x[:, 1].copy()
         mh = (self.mass / c.dt**2)[:, None]
         hist, static_run, static = [], 0, False
@@ -261,7 +318,8 @@ class ClothSolver:
         for frame in range(c.max_frames):
             frames = frame + 1
             s = max(0.0, 1.0 - (frame + 1) / close)
-            g = c.gravity * float(np.clip((frame - close) / 10.0 + 1.0, 0.0, 1.0))
+            r = c.erode * float(np.clip(1.0 - (frame + 1 - close) / max(grow, 1), 0.0, 1.0))
+            g = c.gravity * float(np.clip((frame - close - grow) / 10.0 + 1.0, 0.0, 1.0))
             y = x + c.dt * v
             y[:, 1] -= c.dt**2 * g
             closing = frame < close
@@ -278,10 +336,12 @@ class ClothSolver:
                 rhs = rhs_fixed + self._rhs_stretch(xn) + self.att[:, None] * att
                 xn = solve(rhs)
                 if c.collide_while_closing or not closing:
-                    xn, hit = self._collide(xn, x, d_start, mu)
+                    if c.self_distance > 0:
+                        xn = self.self_repel(xn)
+                    xn, hit = self._collide(xn, x, d_start, mu, self.erosion(x, r))
                 else:  # only the seam vertices may pass through the body while closing
                     keep = xn[self.seam_vertices].copy()
-                    xn, hit = self._collide(xn, x, d_start, mu)
+                    xn, hit = self._collide(xn, x, d_start, mu, self.erosion(x, r))
                     xn[self.seam_vertices] = keep
             if not np.isfinite(xn).all() or np.abs(xn).max() > 1e4:
                 bar.close()

@@ -205,3 +205,21 @@ def test_drape_command_reports_dsr(tmp_path):
     rep = json.loads(out.read_text())
     assert rep["samples/value"] == 1 and 0.0 <= rep["dsr/value"] <= 1.0
     assert (tmp_path / "out" / "skirt" / "skirt_sim.ply").exists()
+
+
+def test_self_repulsion_separates_layers_and_spares_mesh_neighbours():
+    lo = rect("lo", 20, 20, T=(-10, 100.0, 10), R=(-90, 0, 0))
+    hi = rect("hi", 20, 20, T=(-10, 100.6, 10), R=(-90, 0, 0))  # a layer 0.6 cm above
+    gm = pm.garment_mesh(Pattern("two", {"lo": lo, "hi": hi}, []), 2.0)
+    sol = D.ClothSolver(gm, FAR, D.DrapeConfig(self_distance=1.5))
+    x = gm.x0.copy()
+    for _ in range(10):
+        x = sol.self_repel(x)
+    top = gm.panel_of_vertex == gm.panel_names.index("hi")
+    assert x[top, 1].min() - x[~top, 1].max() > 1.3  # layers pushed (nearly) to 1.5 cm apart
+    assert np.abs(x[:, [0, 2]] - gm.x0[:, [0, 2]]).max() < 1e-6  # only along the normal
+    one = pm.garment_mesh(Pattern("one", {"lo": lo}, []), 2.0)
+    y = one.x0.copy()
+    assert np.array_equal(D.ClothSolver(one, FAR, D.DrapeConfig(self_distance=1.5)).self_repel(y), y)
+    r = D.ClothSolver(gm, FAR, D.DrapeConfig(gravity=0.0, max_frames=30)).run()
+    assert r.x[top, 1].min() - r.x[~top, 1].max() > 1.0  # the solver keeps them apart too
