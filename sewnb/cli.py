@@ -36,6 +36,16 @@ def add_json_option(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", metavar="FILE", default=None, help="also write the numbers as flat JSON")
 
 
+def add_model_subcommands(p: argparse.ArgumentParser, models: dict, verb: str) -> None:
+    """``python -m sewnb <verb> <model> ...``: ``models`` maps a model name to
+    ``(add_arguments(parser), run(args))``; later milestones add their models to the dict."""
+    msub = p.add_subparsers(dest="model", metavar="<model>", required=True)
+    for name, (add, func) in models.items():
+        mp = msub.add_parser(name, help=f"{verb} the {name}")
+        add(mp)
+        mp.set_defaults(func=func)
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)

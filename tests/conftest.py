@@ -12,3 +12,12 @@ def _reset_flush_denormal():
     yield
     torch.set_flush_denormal(False)
     config._FLUSH_DENORMAL["on"] = False
+
+
+@pytest.fixture(scope="module")
+def module_cache(tmp_path_factory):
+    """One fresh ``SEWNB_CACHE`` per test module (e.g. body SDF grids are baked once, not per test)."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("SEWNB_CACHE", str(tmp_path_factory.mktemp("cache")))
+    yield
+    mp.undo()

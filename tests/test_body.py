@@ -8,13 +8,7 @@ from sewnb import body as B
 from sewnb.errors import ConfigError
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _cache(tmp_path_factory):
-    """One fresh SDF cache per test module (grids are baked once, not per test)."""
-    mp = pytest.MonkeyPatch()
-    mp.setenv("SEWNB_CACHE", str(tmp_path_factory.mktemp("cache")))
-    yield
-    mp.undo()
+pytestmark = pytest.mark.usefixtures("module_cache")
 
 
 def test_sdf_sign_and_unit_gradient():

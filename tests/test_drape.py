@@ -14,13 +14,7 @@ from sewnb.pattern import Edge, Panel, Pattern, Stitch
 FAR = B.SDFGrid(np.full((3, 3, 3), 100.0), np.array([-500.0, -500.0, -500.0]), 500.0)  # no body
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _cache(tmp_path_factory):
-    """One fresh SDF cache per test module (grids are baked once, not per test)."""
-    mp = pytest.MonkeyPatch()
-    mp.setenv("SEWNB_CACHE", str(tmp_path_factory.mktemp("cache")))
-    yield
-    mp.undo()
+pytestmark = pytest.mark.usefixtures("module_cache")
 
 
 def rect(name, w, h, T=(0, 0, 0), R=(0, 0, 0), top_label=None, cw=False):

@@ -8,7 +8,7 @@ folder's test split when it declares splits, else every garment (e.g. real GCD s
 """
 from __future__ import annotations
 
-from ..cli import add_json_option
+from ..cli import add_json_option, add_model_subcommands
 
 
 def resolve_split(data, split: str):
@@ -52,8 +52,4 @@ MODELS = {"vae": (_add_vae, evaluate_vae_command)}
 
 def register(sub):
     p = sub.add_parser("evaluate", help="evaluate a stored model (vae) on a GCD-layout folder")
-    msub = p.add_subparsers(dest="model", metavar="<model>", required=True)
-    for name, (add, func) in MODELS.items():
-        mp = msub.add_parser(name, help=f"evaluate the {name}")
-        add(mp)
-        mp.set_defaults(func=func)
+    add_model_subcommands(p, MODELS, "evaluate")

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import sys
 
+from ..cli import add_model_subcommands
+
 
 def _add_vae(p):
     from ..vae_train import PRESETS
@@ -66,8 +68,4 @@ MODELS = {"vae": (_add_vae, train_vae_command)}
 
 def register(sub):
     p = sub.add_parser("train", help="train a model (vae) with a documented preset; writes a checkpoint")
-    msub = p.add_subparsers(dest="model", metavar="<model>", required=True)
-    for name, (add, func) in MODELS.items():
-        mp = msub.add_parser(name, help=f"train the {name}")
-        add(mp)
-        mp.set_defaults(func=func)
+    add_model_subcommands(p, MODELS, "train")
