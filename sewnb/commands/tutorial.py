@@ -22,7 +22,7 @@ def register(sub):
     p.add_argument("--mode", choices=["quick", "full"], default="quick",
                    help="quick: a few training steps, then the shipped checkpoints; full: retrain everything")
     p.add_argument("--out", default="build/notebooks", help="output folder (default build/notebooks)")
-    p.add_argument("--timeout", type=int, default=1800, help="per-cell timeout in seconds")
+    p.add_argument("--timeout", type=int, default=900, help="per-cell timeout in seconds (a cell past it fails the notebook)")
     add_json_option(p)
     p.set_defaults(func=run)
 
@@ -31,7 +31,7 @@ def execute_notebook(path: Path, out_dir: Path, mode: str, timeout: int) -> dict
     """Run one notebook; write the executed copy and its HTML; return a summary row."""
     import nbformat
     from nbclient import NotebookClient
-    from nbclient.exceptions import CellExecutionError
+    from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
     from nbconvert import HTMLExporter
 
     from ..io_utils import atomic_write_text
@@ -45,6 +45,8 @@ def execute_notebook(path: Path, out_dir: Path, mode: str, timeout: int) -> dict
         client.execute()
     except CellExecutionError as e:
         error = str(e).strip().splitlines()[-1][:120] if str(e).strip() else "cell failed"
+    except (CellTimeoutError, DeadKernelError) as e:  # a hung or crashed kernel fails this notebook only
+        error = f"{type(e).__name__}: {str(e).strip()[:100]}"
     seconds = time.perf_counter() - t0
     out_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out_dir / path.name, nbformat.writes(nb))
