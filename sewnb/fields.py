@@ -147,6 +147,30 @@ class Polyline:
         return dmin, self.a[best], self.b[best]
 
 
+class Outline:
+    """A closed outline built once for repeated exact SDF queries (Eq. 1): the k-d tree of
+    :class:`Polyline` and a matplotlib path for the sign. ``max_segment`` densifies the loop first
+    (collinear points: same outline, smaller k-d tree balls)."""
+
+    def __init__(self, loop, max_segment: float | None = 0.01):
+        loop = np.asarray(loop, dtype=np.float64)
+        self.loop = loop if max_segment is None else densify(loop, max_segment)
+        self.polyline = Polyline(self.loop)
+        from matplotlib.path import Path as MplPath
+
+        self.path = MplPath(np.vstack([self.loop, self.loop[:1]]), closed=True)
+
+    def distance(self, points) -> np.ndarray:
+        """Exact unsigned distance to the outline."""
+        return self.polyline.closest(points)[0]
+
+    def sdf(self, points) -> np.ndarray:
+        """Signed distance (negative inside), Eq. 1."""
+        points = np.asarray(points, dtype=np.float64)
+        d = self.distance(points)
+        return np.where(self.path.contains_points(points), -d, d)
+
+
 def closest_segments(points, boundary, closed: bool = True):
     """Exact closest segment of a polyline for every point: ``(dist (N,), a (N,2), b (N,2))``."""
     return Polyline(boundary, closed).closest(points)
@@ -166,8 +190,7 @@ def inside(points, boundary) -> np.ndarray:
 
 def sdf(points, boundary) -> np.ndarray:
     """Exact signed distance to the closed polyline ``boundary`` (Eq. 1), negative inside."""
-    d = polyline_distance(points, boundary)
-    return np.where(inside(points, boundary), -d, d)
+    return Outline(boundary, max_segment=None).sdf(points)
 
 
 def udf(points, endpoints, truncate: float | None = None) -> np.ndarray:

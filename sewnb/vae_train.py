@@ -27,9 +27,9 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from matplotlib.path import Path as MplPath
 
 from . import fields
+from .fields import Outline
 from .errors import ConfigError
 from .models.vae import PanelVAE, VAEConfig, build_vae, kl_divergence
 
@@ -75,26 +75,6 @@ def query_mix(sampling: dict) -> fields.QueryMix:
 
 
 # ----------------------------------------------------------------------------- fast exact SDF
-class Outline:
-    """A panel's closed outline for repeated exact SDF queries: the k-d tree of
-    :class:`sewnb.fields.Polyline` (built once per panel, not per call as in :func:`sewnb.fields.sdf`)
-    and a matplotlib path for the sign."""
-
-    def __init__(self, loop: np.ndarray, max_segment: float = 0.01):
-        self.loop = fields.densify(loop, max_segment)
-        self.polyline = fields.Polyline(self.loop)
-        self.path = MplPath(np.vstack([self.loop, self.loop[:1]]), closed=True)
-
-    def distance(self, points: np.ndarray) -> np.ndarray:
-        """Exact unsigned distance to the outline."""
-        return self.polyline.closest(points)[0]
-
-    def sdf(self, points: np.ndarray) -> np.ndarray:
-        """Signed distance (negative inside), Eq. 1."""
-        d = self.distance(points)
-        return np.where(self.path.contains_points(points), -d, d)
-
-
 def outline_sdf(points, loop, max_segment: float = 0.01) -> np.ndarray:
     """Exact SDF of ``points`` to the closed polyline ``loop`` via :class:`Outline` (one-off use)."""
     return Outline(loop, max_segment).sdf(points)
