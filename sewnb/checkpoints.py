@@ -150,9 +150,8 @@ def load_or_train(name: str, build: Callable[[dict], torch.nn.Module], train: Ca
         return model, info
     model = build(config)
     metrics = train(model)
-    path = save(name, model, config, metrics, root)
+    save(name, model, config, metrics, root)
     info = read_info(name, root)
     info.trained = True
     model.eval()
-    assert info.path == path
     return model, info
