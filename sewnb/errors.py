@@ -38,3 +38,7 @@ class CheckpointError(SewnbError):
 
 class ConfigError(SewnbError):
     """A configuration or command-line value is out of range."""
+
+
+class MeshingError(SewnbError):
+    """A decoded field could not be meshed (no zero level, a broken boundary loop)."""

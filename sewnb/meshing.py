@@ -21,6 +21,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .errors import MeshingError
 from .fields import polyline_distance
 
 DEFAULT_RESOLUTION = 128
@@ -238,9 +239,15 @@ def _cluster_centres(points: np.ndarray, cluster_eps: float, min_samples: int) -
 
 
 def _face_with_edge(faces: np.ndarray, a: int, b: int) -> int:
-    hit = ((faces[:, 0] == a) & (faces[:, 1] == b)) | ((faces[:, 1] == a) & (faces[:, 2] == b)) \
-        | ((faces[:, 2] == a) & (faces[:, 0] == b))
-    return int(np.flatnonzero(hit)[0])
+    """The face that holds boundary edge a-b, in either direction (a loop traced against the
+    faces' winding, e.g. after a weld flipped a sliver, has the edge as b->a)."""
+    hit = np.zeros(len(faces), bool)
+    for i, j in ((0, 1), (1, 2), (2, 0)):
+        hit |= ((faces[:, i] == a) & (faces[:, j] == b)) | ((faces[:, i] == b) & (faces[:, j] == a))
+    found = np.flatnonzero(hit)
+    if len(found) == 0:
+        raise MeshingError(f"boundary edge {a}-{b} is in no face")
+    return int(found[0])
 
 
 def _split_boundary_edge(vertices, faces, loop, j, point):

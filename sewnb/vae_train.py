@@ -88,6 +88,12 @@ class PanelFieldDataset(torch.utils.data.Dataset):
     yields). ``fixed=True`` always uses epoch 0 (validation). Each item is a dict of float32
     tensors ``boundary (Nb,2)``, ``query (Nq,2)``, ``sdf (Nq,)``, ``udf (Nq,)`` (truncated),
     plus ``index``.
+
+    ``sampling["pool"]`` (optional, P > 0): epoch ``e`` reuses the samples of epoch ``e mod P``,
+    kept in memory after their first use. The exact SDF of the queries (k-d tree + sign test)
+    is ~25 % of a CPU training step; with a pool only the first P epochs pay it. Every panel
+    still sees P distinct query sets (P x n_query points), and the run stays a pure function of
+    the seed (so resume is exact).
     """
 
     def __init__(self, items, sampling: dict, udf_trunc: float | None = None, seed: int = 0,
@@ -97,6 +103,8 @@ class PanelFieldDataset(torch.utils.data.Dataset):
         self.sampling, self.udf_trunc, self.seed, self.fixed = dict(sampling), udf_trunc, seed, fixed
         self.mix = query_mix(sampling)
         self.epoch = 0
+        self.pool = int(self.sampling.get("pool", 0) or 0)
+        self._cache: dict = {}
         self.names, self.frames, self.outlines, self.endpoints, self.panels = [], [], [], [], []
         for pat, name, panel in tqdm(list(items), desc="outlines", disable=not progress, leave=False):
             frame, poly, ends = fields.panel_outline(panel)
@@ -114,11 +122,22 @@ class PanelFieldDataset(torch.utils.data.Dataset):
 
     def samples(self, i: int, epoch: int | None = None) -> dict:
         epoch = 0 if self.fixed else (self.epoch if epoch is None else epoch)
+        if self.fixed or self.pool > 0:
+            key = (i, epoch % self.pool if self.pool > 0 else epoch)
+            if key not in self._cache:
+                self._cache[key] = self._draw(i, key[1])
+            return self._cache[key]
+        return self._draw(i, epoch)
+
+    def _draw(self, i: int, epoch: int) -> dict:
         rng = np.random.default_rng([self.seed, epoch, i])
         o, ends, s = self.outlines[i], self.endpoints[i], self.sampling
         boundary = fields.boundary_points(o.loop, s["n_boundary"], rng)
-        q = fields.sample_queries(o.loop, ends, s["n_query"], self.mix, rng)
-        return dict(boundary=boundary, query=q, sdf=o.sdf(q), udf=fields.udf(q, ends, self.udf_trunc))
+        # float32 (what the model sees) from the start, so the targets are exact for the stored queries
+        q = fields.sample_queries(o.loop, ends, s["n_query"], self.mix, rng).astype(np.float32)
+        qd = q.astype(np.float64)
+        return dict(boundary=boundary.astype(np.float32), query=q, sdf=o.sdf(qd).astype(np.float32),
+                    udf=fields.udf(qd, ends, self.udf_trunc).astype(np.float32))
 
     def __getitem__(self, i: int) -> dict:
         out = {k: torch.as_tensor(v, dtype=torch.float32) for k, v in self.samples(int(i)).items()}

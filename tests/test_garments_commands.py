@@ -28,6 +28,10 @@ def test_generate_deterministic_resumable(tmp_path):
     sid = ds.ids[0]
     assert ds.design(sid)["meta"]["family"] in ("dress", "top", "skirt", "pants", "jumpsuit")
     assert ds.body(sid)["height"] == pytest.approx(171.99)
+    from sewnb.commands.generate import read_runs
+
+    assert [r["command"] for r in read_runs(a)] == ["python -m sewnb generate --n 12 --seed 3 --out <this folder>",
+                                                     "python -m sewnb generate --n 14 --seed 3 --out <this folder>"]
 
 
 def test_stats_command_json(tmp_path, capsys):

@@ -70,11 +70,24 @@ def test_dataset_draws_fresh_deterministic_samples_per_epoch():
     assert np.allclose(s["sdf"], fields.sdf(s["query"], o.loop))
     assert np.allclose(s["udf"], np.minimum(fields.udf(s["query"], ds.endpoints[1]), 0.3))
     # boundary points lie on the outline
-    assert np.abs(o.distance(s["boundary"])).max() < 1e-9
+    assert np.abs(o.distance(s["boundary"].astype(float))).max() < 1e-6  # float32 positions
     fixed = vae_train.PanelFieldDataset(items(3), tiny_config()["sampling"], 0.3, fixed=True)
     q0 = fixed[0]["query"]
     fixed.set_epoch(5)
     assert torch.equal(fixed[0]["query"], q0)
+
+
+def test_sample_pool_reuses_epochs_modulo_its_size():
+    sampling = {**tiny_config()["sampling"], "pool": 2}
+    ds = vae_train.PanelFieldDataset(items(2), sampling, udf_trunc=0.3, seed=0)
+    fresh = vae_train.PanelFieldDataset(items(2), tiny_config()["sampling"], udf_trunc=0.3, seed=0)
+    q = []
+    for e in range(4):
+        ds.set_epoch(e)
+        q.append(ds[0]["query"])
+    assert torch.equal(q[0], q[2]) and torch.equal(q[1], q[3]) and not torch.equal(q[0], q[1])
+    fresh.set_epoch(1)
+    assert torch.equal(fresh[0]["query"], q[1])  # the pool holds exactly the samples of its epochs
 
 
 def test_loss_terms_and_eikonal_of_an_exact_sdf():
@@ -175,6 +188,22 @@ def test_train_evaluate_reconstruct_commands(tmp_path, monkeypatch):
     pat = load_pattern(out / "g00" / "g00_specification.json")
     assert pat.panel_order == ["left_ftorso", "right_ftorso"] and len(pat.stitches) == 1
     assert np.allclose(pat.panels["right_ftorso"].translation, [-20.0, 100.0, 30.0])
+
+
+def test_rebuild_drops_stitches_that_would_share_a_decoded_edge():
+    """A decoded panel that merged two stitched edges into one keeps neither stitch (and says so):
+    the written spec must validate (an edge may be in one stitch only)."""
+    from sewnb.commands.reconstruct import rebuild
+    from sewnb.pattern.validate import validate_pattern
+
+    a, b = rect_panel("a", 40, 30), rect_panel("b", 40, 30)
+    pat = Pattern("g", {"a": a, "b": b}, [Stitch(("a", 0), ("b", 0)), Stitch(("a", 1), ("b", 1)),
+                                          Stitch(("a", 2), ("b", 2))])
+    tri = Panel("a", np.array([[0, 0], [40, 30], [0, 30]], float), [Edge(i, (i + 1) % 3, "line", ()) for i in range(3)])
+    out, dropped = rebuild(pat, {"a": tri})
+    assert dropped == [{"a": ["a", 0], "b": ["b", 0]}, {"a": ["a", 1], "b": ["b", 1]}]
+    assert [(s.a, s.b) for s in out.stitches] == [(("a", 1), ("b", 2))]
+    assert validate_pattern(out) == []
 
 
 def test_shipped_checkpoint_has_a_small_eikonal_residual():

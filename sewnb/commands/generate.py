@@ -106,8 +106,40 @@ def generate(out, n: int, seed: int = 0, workers: int | None = None, family: str
         if sid not in known:
             split[split_of(seed, i)].append(sid)
     atomic_write_json(split_path, {k: sorted(v) for k, v in split.items()})
+    _record_run(out, dict(n=n, seed=seed, family=family, random_bodies=random_bodies, start=start))
     return {"written": sum(r[1] == "written" for r in results), "skipped": sum(r[1] == "skipped" for r in results),
             "invalid": sum(r[2] > 0 for r in results), **{f"split {k}": len(v) for k, v in split.items()}}
+
+
+RUNS_FILE = "sewnb_generate.json"
+
+
+def _record_run(out, params: dict) -> None:
+    """Append this run's arguments (and the command line that reproduces it; the output
+    path is left as ``<this folder>`` so the file does not depend on where the folder lives) to ``OUT/sewnb_generate.json``,
+    so a checkpoint trained on the folder can record how its data was made."""
+    import json
+
+    from ..io_utils import atomic_write_json
+
+    path = out / RUNS_FILE
+    runs = json.loads(path.read_text())["runs"] if path.is_file() else []
+    cmd = f"python -m sewnb generate --n {params['n']} --seed {params['seed']} --out <this folder>"
+    cmd += "".join([f" --family {params['family']}" if params["family"] else "",
+                    " --random-bodies" if params["random_bodies"] else "",
+                    f" --start {params['start']}" if params["start"] else ""])
+    if not any(r.get("command") == cmd for r in runs):
+        runs.append({**params, "command": cmd})
+    atomic_write_json(path, {"runs": runs})
+
+
+def read_runs(folder) -> list[dict]:
+    """The generate runs recorded in a data folder (empty for real GCD folders)."""
+    import json
+    from pathlib import Path
+
+    path = Path(folder) / RUNS_FILE
+    return json.loads(path.read_text())["runs"] if path.is_file() else []
 
 
 def run(args) -> int:

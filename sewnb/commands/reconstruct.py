@@ -6,7 +6,8 @@ with the original name, placement, label and loop direction, and written as a GC
 ``OUT/<garment>/<garment>_specification.json`` so any tool can compare it with the original.
 Stitches are carried over: each stitched original edge maps to the decoded edge of the same panel
 whose midpoint is nearest (cm); panels that fail to decode keep their original outline and are
-listed in ``OUT/reconstruct_report.json``.
+listed in ``OUT/reconstruct_report.json``, with the stitches that could not be mapped one-to-one
+(a decoded panel with too few edges; see :func:`rebuild`), so every written spec validates.
 """
 from __future__ import annotations
 
@@ -39,7 +40,15 @@ def edge_map(original, decoded) -> dict:
 
 
 def rebuild(pattern, decoded: dict):
-    """A copy of ``pattern`` with the decoded panels (name -> Panel) and remapped stitches."""
+    """A copy of ``pattern`` with the decoded panels (name -> Panel) and remapped stitches.
+
+    Returns ``(pattern, dropped)``. A decoded panel with fewer edges than the original can map two
+    stitched edges onto one decoded edge; GarmentCode allows an edge in one stitch only, so every
+    stitch that would share a decoded edge with another is dropped (not silently merged) and
+    listed in ``dropped`` as ``{"a": [panel, edge], "b": [panel, edge]}`` (original indices).
+    """
+    from collections import Counter
+
     from ..pattern import Pattern, Stitch
 
     maps = {n: edge_map(pattern.panels[n], p) for n, p in decoded.items()}
@@ -49,8 +58,15 @@ def rebuild(pattern, decoded: dict):
         n, e = s
         return (n, maps[n][e]) if n in maps else (n, e)
 
-    stitches = [Stitch(side(s.a), side(s.b), s.right_wrong) for s in pattern.stitches]
-    return Pattern(pattern.name, panels, stitches, dict(pattern.meta))
+    mapped = [(s, side(s.a), side(s.b)) for s in pattern.stitches]
+    use = Counter(x for _, a, b in mapped for x in (a, b))
+    stitches, dropped = [], []
+    for s, a, b in mapped:
+        if use[a] > 1 or use[b] > 1:
+            dropped.append({"a": list(s.a), "b": list(s.b)})
+        else:
+            stitches.append(Stitch(a, b, s.right_wrong))
+    return Pattern(pattern.name, panels, stitches, dict(pattern.meta)), dropped
 
 
 def run(args) -> int:
@@ -73,7 +89,7 @@ def run(args) -> int:
     ds = vae_eval.panel_dataset(items, info.config)
     rows, meshes = vae_eval.reconstruct(model, ds, args.batch, keep_meshes=True)
     out = Path(args.out)
-    failed, k = [], 0
+    failed, dropped, k = [], [], 0
     for pat in patterns:
         decoded = {}
         for name in pat.panel_order:
@@ -87,11 +103,15 @@ def run(args) -> int:
                                               translation=orig.translation, rotation=orig.rotation, label=orig.label)
             except SewnbError as e:
                 failed.append({"pattern": pat.name, "panel": name, "error": str(e)})
-        save_pattern(rebuild(pat, decoded), out / pat.name / f"{pat.name}_specification.json")
+        rebuilt, lost = rebuild(pat, decoded)
+        dropped += [{"pattern": pat.name, **d} for d in lost]
+        save_pattern(rebuilt, out / pat.name / f"{pat.name}_specification.json")
     atomic_write_json(out / "reconstruct_report.json", {"checkpoint": args.checkpoint, "data": str(args.data),
                                                         "split": split, "n_garments": len(patterns),
-                                                        "n_panels": len(items), "failed": failed})
+                                                        "n_panels": len(items), "failed": failed,
+                                                        "dropped_stitches": dropped})
     summary = vae_eval.summarize(rows)
-    emit(summary, f"reconstructed {len(patterns)} garments ({len(items)} panels, {len(failed)} failed) -> {out}",
+    emit(summary, f"reconstructed {len(patterns)} garments ({len(items)} panels, {len(failed)} failed, "
+         f"{len(dropped)} of {sum(len(p.stitches) for p in patterns)} stitches dropped) -> {out}",
          args.json, key="group")
     return 0

@@ -46,6 +46,9 @@ def train_vae_command(args) -> int:
     metrics["command"] = "python -m sewnb " + " ".join(sys.argv[1:]) if sys.argv[0].endswith("__main__.py") \
         else " ".join(sys.argv)
     metrics["data"] = str(args.data)
+    from .generate import read_runs
+
+    metrics["data_commands"] = [r["command"] for r in read_runs(args.data)]
     metrics["n_train_garments"] = len(train_files)
     metrics["threads"] = env.threads
     metrics["device"] = "cpu"
