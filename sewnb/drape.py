@@ -65,6 +65,8 @@ class DrapeConfig:
     erode_from_y: float = 90.0     # cm: erosion ramps in over 10 cm above this height (upper torso) ...
     erode_half_width: float = 20.0  # cm: ... and within this |x| (0.55 shoulder width; limbs keep their size)
     self_distance: float = 1.5  # cm: cloth-cloth repulsion between vertices > 2 rings apart (0: off)
+    weld_distance: float = 1.5  # cm: stitched pairs this close are welded (start, and when the seams have closed); 0: off
+    prewrap: bool = False      # wrap the flat panels around the body first (sewnb.placement; measured worse on real garments so far)
     max_frames: int = 400
     static_move: float = 0.03  # cm per 1/30 s (GarmentCodeData: per frame), scaled by dt
     static_fraction: float = 0.015
@@ -157,17 +159,27 @@ def _factorize(M):
 class ClothSolver:
     """Projective-dynamics drape of a :class:`GarmentMesh` against an :class:`SDFGrid`."""
 
-    def __init__(self, gm, sdf_grid, cfg: DrapeConfig | None = None):
+    def __init__(self, gm, sdf_grid, cfg: DrapeConfig | None = None, weld: np.ndarray | None = None):
+        """``weld``: optional (V,) map of the garment's vertices to simulated vertices (seam pairs
+        merged, :func:`weld_groups`); rest shapes stay per triangle, so panels keep their own
+        2D geometry on both sides of a welded seam."""
         self.gm, self.grid, self.cfg = gm, sdf_grid, cfg or DrapeConfig()
         c = self.cfg
-        V = gm.n_vertices
-        f = torch.as_tensor(gm.faces, dtype=torch.long)
-        B, area, cot = (t.numpy() for t in rest_terms(torch.as_tensor(gm.rest2d, dtype=torch.float64), f))
+        Vg = gm.n_vertices
+        self.inv = np.arange(Vg) if weld is None else np.asarray(weld, np.int64)
+        V = int(self.inv.max()) + 1 if Vg else 0
+        self.n = V
+        self._count = np.bincount(self.inv, minlength=V).astype(float)
+        F = self.inv[gm.faces]
+        T = len(F)
+        tri2d = torch.as_tensor(gm.rest2d[gm.faces].reshape(-1, 2), dtype=torch.float64)
+        B, area, cot = (t.numpy() for t in rest_terms(tri2d, torch.arange(3 * T).reshape(T, 3)))
         if not np.isfinite(B).all() or (area <= 1e-9).any():
             raise SewnbError("degenerate rest triangle in the garment mesh")
+        if (F[:, 0] == F[:, 1]).any() or (F[:, 1] == F[:, 2]).any() or (F[:, 0] == F[:, 2]).any():
+            raise SewnbError("welding collapsed a triangle (seam pairs inside one triangle)")
         self.B, self.area = B, area
-        self.mass = c.density * vertex_areas(torch.as_tensor(area), f, V).numpy()
-        F = gm.faces
+        self.mass = c.density * vertex_areas(torch.as_tensor(area), torch.as_tensor(F), V).numpy()
         # stretching: sum_t k_s A_t S_t^T B_t B_t^T S_t
         Kt = c.stretch * area[:, None, None] * np.einsum("tai,tbi->tab", B, B)
         rows = np.repeat(F, 3, axis=1).reshape(-1)
@@ -184,24 +196,41 @@ class ClothSolver:
         L = sp.coo_matrix((np.concatenate(Lv), (np.concatenate(Lr), np.concatenate(Lc))), shape=(V, V)).tocsr()
         Av = np.maximum(self.mass / c.density, 1e-6)
         K = K + c.bend * (L.T @ sp.diags(1 / Av) @ L)
-        # seams
-        S = len(gm.seams)
+        # seams (rows whose vertices were all merged by the weld are dropped)
+        seams, t = gm.seams, gm.seam_t
+        if len(seams):
+            si = self.inv[seams]
+            keep = ~((si[:, 0] == si[:, 1]) & (si[:, 0] == si[:, 2])
+                     | (si[:, 0] == si[:, 1]) & (t < 1e-6) | (si[:, 0] == si[:, 2]) & (t > 1 - 1e-6))
+            si, t = si[keep], t[keep]
+        else:
+            si = np.zeros((0, 3), np.int64)
+        self.seams, self.seam_t = si, t
+        S = len(si)
         if S:
-            i, j, k = gm.seams.T
-            t = gm.seam_t
+            i, j, k = si.T
             A = sp.coo_matrix((np.concatenate([np.ones(S), -(1 - t), -t]),
                                (np.tile(np.arange(S), 3), np.concatenate([i, j, k]))), shape=(S, V)).tocsr()
         else:
             A = sp.csr_matrix((0, V))
         self.A = A
-        self.seam_vertices = np.unique(gm.seams) if S else np.zeros(0, np.int64)
+        self.seam_vertices = np.unique(si) if S else np.zeros(0, np.int64)
         K = K + c.seam * (A.T @ A)
-        self.att = gm.attach.astype(float) * c.attach
+        self.att = np.zeros(V)
+        np.maximum.at(self.att, self.inv, gm.attach.astype(float) * c.attach)
         self.solve = _factorize(sp.diags(self.mass / c.dt**2) + sp.diags(self.att) + K)
         self.F = F
         self._wB = c.stretch * area[:, None, None] * B
-        T = len(F)
         self._scatter = sp.csr_matrix((np.ones(3 * T), (F.reshape(-1), np.arange(3 * T))), shape=(V, 3 * T))
+
+    def pool(self, x):
+        """Garment (V, ...) values -> simulated vertices (mean over each welded group)."""
+        out = np.zeros((self.n,) + x.shape[1:])
+        np.add.at(out, self.inv, x)
+        return out / self._count.reshape((-1,) + (1,) * (x.ndim - 1))
+
+    def unpool(self, x):
+        return x[self.inv]
 
     def _rhs_stretch(self, x):
         """Local step: polar rotations R_t of F_t, and sum_t k_s A_t S_t^T B_t R_t^T."""
@@ -247,10 +276,11 @@ class ClothSolver:
     def _ring2(self):
         """Sparse (V, V) pattern of vertex pairs at most 2 edges apart (mesh edges and seam rows)."""
         if getattr(self, "_r2", None) is None:
-            V = self.gm.n_vertices
-            e = self.gm.edges()
-            if len(self.gm.seams):
-                i, j, k = self.gm.seams.T
+            V = self.n
+            e = self.F
+            e = np.unique(np.sort(np.concatenate([e[:, [0, 1]], e[:, [1, 2]], e[:, [2, 0]]]), 1), axis=0)
+            if len(self.seams):
+                i, j, k = self.seams.T
                 e = np.concatenate([e, np.stack([i, j], 1), np.stack([i, k], 1)])
             A = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(V, V)).tocsr()
             A = (A + A.T + sp.identity(V, format="csr")).astype(bool).astype(np.int8)
@@ -296,27 +326,48 @@ class ClothSolver:
             x, _ = self._collide(x, x)
         return x
 
+    def welded_with(self, xg: np.ndarray, dist: float) -> "ClothSolver":
+        """A solver with every stitched vertex pair (t in {0, 1}) closer than ``dist`` at the
+        garment positions ``xg`` merged (on top of this solver's welds); ``self`` if none is new."""
+        inv = weld_groups(self.gm, xg, dist, self.inv)
+        if inv.max() + 1 == self.n:
+            return self
+        return ClothSolver(self.gm, self.grid, self.cfg, weld=inv)
+
     def run(self, x0=None, progress=False, callback=None) -> DrapeResult:
-        """Simulate to static (or ``max_frames``); ``callback(frame, x)`` sees every frame."""
+        """Simulate to static (or ``max_frames``); ``callback(frame, x)`` sees every frame
+        (garment vertices). With ``weld_distance > 0`` stitched pairs within that distance are
+        welded into one vertex at the start and again when the seams have closed."""
         from tqdm.auto import tqdm
 
         c, gm = self.cfg, self.gm
         t0 = time.time()
-        x = np.array(gm.x0 if x0 is None else x0, dtype=np.float64)
-        if not np.isfinite(x).all():
-            return DrapeResult(x, 0, False, True, 0.0, float("nan"), 1.0, [], np.zeros(len(x), bool))
-        x = self.push_out(x)
+        xg = np.array(gm.x0 if x0 is None else x0, dtype=np.float64)
+        if not np.isfinite(xg).all():
+            return DrapeResult(xg, 0, False, True, 0.0, float("nan"), 1.0, [], np.zeros(len(xg), bool))
+        S = self
+        if c.weld_distance > 0:
+            S = S.welded_with(xg, c.weld_distance)
+        x = S.push_out(S.pool(xg))
         v = np.zeros_like(x)
-        gap0 = self.A @ x
+        gap0 = S.A @ x
         close = max(c.min_close_frames, int(np.ceil(np.linalg.norm(gap0, axis=1).max(initial=0) / c.close_speed)))
         grow = max(1, c.grow_frames) if c.erode > 0 else 0
         y_att = x[:, 1].copy()
-        mh = (self.mass / c.dt**2)[:, None]
+        mh = (S.mass / c.dt**2)[:, None]
         hist, static_run, static = [], 0, False
         frames = 0
+        hit = np.zeros(len(x), bool)
         bar = tqdm(total=c.max_frames, disable=not progress, desc="drape", leave=False)
         for frame in range(c.max_frames):
             frames = frame + 1
+            if frame == close and c.weld_distance > 0:  # seams closed: weld what is within reach
+                W = S.welded_with(S.unpool(x), c.weld_distance)
+                if W is not S:
+                    x, v, y_att = (W.pool(S.unpool(a)) for a in (x, v, y_att))
+                    S = W
+                    gap0 = np.zeros((S.A.shape[0], 3))
+                    mh = (S.mass / c.dt**2)[:, None]
             s = max(0.0, 1.0 - (frame + 1) / close)
             r = c.erode * float(np.clip(1.0 - (frame + 1 - close) / max(grow, 1), 0.0, 1.0))
             g = c.gravity * float(np.clip((frame - close - grow) / 10.0 + 1.0, 0.0, 1.0))
@@ -324,28 +375,29 @@ class ClothSolver:
             y[:, 1] -= c.dt**2 * g
             closing = frame < close
             if frame == close and not c.collide_while_closing:
-                x = self.push_out(x)  # seams closed through the body: back to the nearest surface
+                x = S.push_out(x)  # seams closed through the body: back to the nearest surface
             # seam gaps shrink linearly to zero; no gravity and no friction while closing
-            rhs_fixed = mh * y + c.seam * (self.A.T @ (gap0 * s))
-            solve, mu = self.solve, (0.0 if closing else c.friction)
-            d_start = self.grid.query(x, with_grad=False)
+            rhs_fixed = mh * y + c.seam * (S.A.T @ (gap0 * s))
+            solve, mu = S.solve, (0.0 if closing else c.friction)
+            d_start = S.grid.query(x, with_grad=False)
             xn = y.copy()
             for _ in range(c.iterations):
                 att = xn.copy()
                 att[:, 1] = y_att
-                rhs = rhs_fixed + self._rhs_stretch(xn) + self.att[:, None] * att
+                rhs = rhs_fixed + S._rhs_stretch(xn) + S.att[:, None] * att
                 xn = solve(rhs)
                 if c.collide_while_closing or not closing:
                     if c.self_distance > 0:
-                        xn = self.self_repel(xn)
-                    xn, hit = self._collide(xn, x, d_start, mu, self.erosion(x, r))
+                        xn = S.self_repel(xn)
+                    xn, hit = S._collide(xn, x, d_start, mu, S.erosion(x, r))
                 else:  # only the seam vertices may pass through the body while closing
-                    keep = xn[self.seam_vertices].copy()
-                    xn, hit = self._collide(xn, x, d_start, mu, self.erosion(x, r))
-                    xn[self.seam_vertices] = keep
+                    keep = xn[S.seam_vertices].copy()
+                    xn, hit = S._collide(xn, x, d_start, mu, S.erosion(x, r))
+                    xn[S.seam_vertices] = keep
             if not np.isfinite(xn).all() or np.abs(xn).max() > 1e4:
                 bar.close()
-                return DrapeResult(x, frames, False, True, time.time() - t0, float("nan"), 1.0, hist, hit)
+                return DrapeResult(S.unpool(x), frames, False, True, time.time() - t0, float("nan"), 1.0, hist,
+                                   S.unpool(hit))
             move = np.linalg.norm(xn - x, axis=1)
             frac = float((move > c.static_move * c.dt * 30.0).mean())
             hist.append(frac)
@@ -353,15 +405,60 @@ class ClothSolver:
             x = xn
             bar.update(1)
             if callback is not None:
-                callback(frame, x)
+                callback(frame, S.unpool(x))
             if g == c.gravity and not closing:
                 static_run = static_run + 1 if frac < c.static_fraction else 0
                 if static_run >= c.static_frames:
                     static = True
                     break
         bar.close()
-        gap = np.linalg.norm(self.A @ x, axis=1).max(initial=0.0)
-        return DrapeResult(x, frames, static, False, time.time() - t0, float(gap), hist[-1] if hist else 0.0, hist, hit)
+        xg = S.unpool(x)
+        gap = np.linalg.norm(self.A @ xg, axis=1).max(initial=0.0)
+        return DrapeResult(xg, frames, static, False, time.time() - t0, float(gap), hist[-1] if hist else 0.0, hist,
+                           S.unpool(hit))
+
+
+def weld_groups(gm, x: np.ndarray, dist: float, inv: np.ndarray | None = None) -> np.ndarray:
+    """(V,) compact group index of every garment vertex: stitched vertex pairs (seam rows with
+    t in {0, 1}) closer than ``dist`` at positions ``x`` are merged, on top of the groups
+    ``inv``. Pairs whose merge would collapse a triangle (two corners in one group) are skipped."""
+    V = gm.n_vertices
+    parent = np.arange(V) if inv is None else np.asarray(inv).copy()
+    # parent as union-find over group representatives: start from the existing groups
+    if inv is not None:
+        first = np.full(int(np.max(inv)) + 1, -1)
+        for a in range(V - 1, -1, -1):
+            first[inv[a]] = a
+        parent = first[inv]
+
+    def find(a):
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    face_groups = [set() for _ in range(V)]  # faces touching each vertex, to forbid collapses
+    for fi, f in enumerate(gm.faces):
+        for a in f:
+            face_groups[a].add(fi)
+    members = {}
+    for a in range(V):
+        members.setdefault(find(a), [a])if find(a) not in members else members[find(a)].append(a)
+    faces_of = {r: set().union(*(face_groups[m] for m in ms)) for r, ms in members.items()}
+    for (i, j, k), t in zip(gm.seams, gm.seam_t):
+        if min(t, 1 - t) > 1e-6:
+            continue
+        o = j if t < 0.5 else k
+        if np.linalg.norm(x[i] - x[o]) >= dist:
+            continue
+        ra, rb = find(i), find(o)
+        if ra == rb or faces_of[ra] & faces_of[rb]:
+            continue  # already one vertex, or they share a triangle
+        lo, hi = min(ra, rb), max(ra, rb)
+        parent[hi] = lo
+        faces_of[lo] = faces_of[lo] | faces_of.pop(hi)
+    roots = np.array([find(a) for a in range(V)])
+    return np.unique(roots, return_inverse=True)[1]
 
 
 def drape(gm, body=None, cfg: DrapeConfig | None = None, progress=False) -> DrapeResult:
@@ -369,16 +466,31 @@ def drape(gm, body=None, cfg: DrapeConfig | None = None, progress=False) -> Drap
     from .body import load_body
 
     body = load_body() if body is None else body
-    return ClothSolver(gm, body.grid(1.0), cfg).run(progress=progress)
+    cfg = cfg or DrapeConfig()
+    grid = body.grid(1.0)
+    if cfg.prewrap:
+        from .placement import prewrap
+
+        gm = prewrap(gm, body, grid)
+    return ClothSolver(gm, grid, cfg).run(progress=progress)
 
 
 def drape_pattern(pattern, body=None, cfg: DrapeConfig | None = None, progress=False):
-    """Triangulate ``pattern`` at ``cfg.resolution`` and drape it; returns (GarmentMesh, DrapeResult)."""
+    """Triangulate ``pattern`` at ``cfg.resolution``, pre-wrap it around the body (if
+    ``cfg.prewrap``) and drape it; returns (GarmentMesh with the wrapped ``x0``, DrapeResult)."""
+    from dataclasses import replace
+
+    from .body import load_body
     from .panel_mesh import garment_mesh
 
     cfg = cfg or DrapeConfig()
+    body = load_body() if body is None else body
     gm = garment_mesh(pattern, cfg.resolution)
-    return gm, drape(gm, body, cfg, progress)
+    if cfg.prewrap:
+        from .placement import prewrap
+
+        gm = prewrap(gm, body, body.grid(1.0))
+    return gm, drape(gm, body, replace(cfg, prewrap=False), progress)
 
 
 # --------------------------------------------------------------------------- differentiable energy

@@ -133,6 +133,10 @@ def drape_file(path, body=None, cfg=None, out_dir=None, grid_spacing: float = 1.
 
     body = load_body() if body is None else body
     grid = body.grid(grid_spacing)
+    if cfg.prewrap:
+        from .placement import prewrap
+
+        gm = prewrap(gm, body, grid)
     try:
         result = ClothSolver(gm, grid, cfg).run()
     except SewnbError as e:

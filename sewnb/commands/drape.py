@@ -4,6 +4,8 @@ from __future__ import annotations
 
 
 def register(sub):
+    import argparse
+
     from ..cli import add_json_option
 
     p = sub.add_parser("drape", help="drape a folder of GarmentCode specs; report the draping success rate")
@@ -13,6 +15,10 @@ def register(sub):
     p.add_argument("--limit", type=int, default=None, help="only the first N patterns (sorted)")
     p.add_argument("--resolution", type=float, default=2.0, help="triangle size, cm")
     p.add_argument("--max-frames", type=int, default=None)
+    p.add_argument("--prewrap", action=argparse.BooleanOptionalAction, default=None,
+                   help="wrap the flat panels around the body before draping (default: DrapeConfig.prewrap)")
+    p.add_argument("--weld-distance", type=float, default=None,
+                   help="cm: weld stitched pairs closer than this (0: seams stay constraints; default: DrapeConfig)")
     p.add_argument("--body", default=None, help="mean_all (default), a measurements YAML or an OBJ body")
     p.add_argument("--quiet", action="store_true", help="print only the summary")
     add_json_option(p)
@@ -66,6 +72,10 @@ def run(args) -> int:
     cfg_kw = {"resolution": args.resolution}
     if args.max_frames:
         cfg_kw["max_frames"] = args.max_frames
+    if args.prewrap is not None:
+        cfg_kw["prewrap"] = args.prewrap
+    if args.weld_distance is not None:
+        cfg_kw["weld_distance"] = args.weld_distance
     jobs = [(str(s), args.body, cfg_kw, args.out) for s in specs]
     if args.workers > 1:
         with mp.get_context("spawn").Pool(args.workers) as pool:

@@ -1,0 +1,373 @@
+"""Pre-wrapping flat panels around the body before the drape (Berthouzoz et al. 2013 style).
+
+GarmentCode places every panel flat, in a plane in front of or behind the body. Closing the
+seams from there drags cloth straight through the body (a shoulder or underarm seam has to cross
+the torso), and the collision pins it. :func:`prewrap` instead bends each panel around the axis
+of the body part it dresses, preserving arc length across the axis, so the seams start nearly
+closed and never have to cross the body:
+
+* every panel is assigned a body part (:func:`panel_parts`): ``arm_l``/``arm_r`` (sleeves and
+  cuffs: GarmentCode names, or a panel rotated in its plane beside the torso), ``pants`` (legs
+  below the crotch, torso above), ``flat`` (hoods and anything above the neck: left as placed)
+  or ``torso`` (everything else: bodices, skirts, waistbands, collars);
+* a vertex at axial coordinate ``s`` and lateral coordinate ``u`` (in its panel's plane, from
+  the axis) goes to ``axis(s) + r(s) (cos(u / r) n + sin(u / r) w)`` where ``n`` points from
+  the axis to the panel's plane and ``w`` is the group's common lateral direction, so a front
+  panel's right edge meets a back panel's right edge;
+* ``r(s) = max(W(s) / 2 pi, R_body(s) + margin)``: ``W(s)`` is the summed panel width of the
+  group at that height (the garment's girth there), ``R_body`` the radius of a disc with the
+  area of the body's cross-section (torso: sections of the SDF grid, arms: the round cones).
+
+Torso and leg axes come from cross-sections of the body's SDF grid (centre of the inside
+cells); arm axes from the parametric body's shoulder-wrist chain (``FIT_MEAN_ALL`` for a mesh
+body). The drape then starts from the wrapped positions (its first step pushes anything inside
+the body out along the SDF normal).
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+PARTS = ("torso", "arm_l", "arm_r", "pants", "flat")
+
+
+@dataclasses.dataclass
+class WrapConfig:
+    margin: float = 2.0        # cm outside the body's equivalent cross-section radius
+    bin: float = 2.0           # cm, height bins of the girth W(s)
+    neck_y: float = 146.0      # cm: panels centred above this stay flat (hoods)
+    shoulders: bool = True     # bend bodice tops over the shoulders (bend_shoulders)
+    blend: float = 6.0         # cm: pants blend from the leg wrap to the torso wrap over +-blend around the crotch
+
+
+# --------------------------------------------------------------------------- body sections
+class BodySections:
+    """Horizontal cross-sections of an SDF grid: torso centre/radius and leg centres by height."""
+
+    def __init__(self, grid, torso_half_width: float = 22.0):
+        v = grid.values < 0
+        o, h = grid.origin, grid.spacing
+        nx, ny, nz = v.shape
+        xs = o[0] + h * np.arange(nx)
+        zs = o[2] + h * np.arange(nz)
+        self.y = o[1] + h * np.arange(ny)
+        X, Z = np.meshgrid(xs, zs, indexing="ij")
+        tor = np.abs(X) < torso_half_width
+        self.zc = np.full(ny, np.nan)
+        self.r = np.zeros(ny)
+        self.leg_x = np.full(ny, np.nan)
+        self.leg_z = np.full(ny, np.nan)
+        self.leg_r = np.zeros(ny)
+        centre = np.zeros(ny, bool)
+        for j in range(ny):
+            m = v[:, j, :] & tor
+            if m.any():
+                self.zc[j] = Z[m].mean()
+                self.r[j] = np.sqrt(m.sum() * h * h / np.pi)
+            c = v[np.abs(xs) < 1.5 * h, j, :]
+            centre[j] = c.any()
+            ml = v[:, j, :] & (X > 0) & tor
+            if ml.any():
+                self.leg_x[j], self.leg_z[j] = X[ml].mean(), Z[ml].mean()
+                self.leg_r[j] = np.sqrt(ml.sum() * h * h / np.pi)
+        ok = np.isfinite(self.zc)
+        self.zc = np.interp(self.y, self.y[ok], self.zc[ok]) if ok.any() else np.zeros(ny)
+        # crotch: the lowest height from which the body is solid at x = 0 up to the hips
+        solid = np.where(centre & (self.y > 40) & (self.y < 110))[0]
+        self.crotch = float(self.y[solid.min()]) if len(solid) else 75.0
+        okl = np.isfinite(self.leg_x)
+        self.leg_x = np.interp(self.y, self.y[okl], self.leg_x[okl]) if okl.any() else np.full(ny, 10.0)
+        self.leg_z = np.interp(self.y, self.y[okl], self.leg_z[okl]) if okl.any() else np.zeros(ny)
+
+    def at(self, name, s):
+        return np.interp(s, self.y, getattr(self, name))
+
+
+def arm_chain(body=None) -> np.ndarray:
+    """(4, 3) left-arm joints (shoulder, elbow, wrist, hand) of ``body`` (mean_all if unknown)."""
+    from .body import FIT_MEAN_ALL
+
+    prims = getattr(body, "_prims", None)
+    if prims is not None:
+        return prims["arm"].detach().numpy().astype(float)
+    return np.asarray(FIT_MEAN_ALL["arm"], float)
+
+
+def arm_radii(body=None) -> np.ndarray:
+    from .body import FIT_MEAN_ALL
+
+    prims = getattr(body, "_prims", None)
+    if prims is not None:
+        return prims["arm_r"].detach().numpy().astype(float)
+    return np.asarray(FIT_MEAN_ALL["arm_r"], float)
+
+
+# --------------------------------------------------------------------------- panel frames
+def panel_frame(gm, i):
+    """(vertex indices, 3x2 in-plane axes M with x0 ~ rest2d @ M.T + t, unit normal)."""
+    idx = np.where(gm.panel_of_vertex == i)[0]
+    X2, X3 = gm.rest2d[idx], gm.x0[idx]
+    A = np.c_[X2 - X2.mean(0)]
+    M, *_ = np.linalg.lstsq(A, X3 - X3.mean(0), rcond=None)  # (2, 3)
+    n = np.cross(M[0], M[1])
+    n /= max(np.linalg.norm(n), 1e-12)
+    return idx, M.T, n
+
+
+def panel_parts(gm, cfg: WrapConfig | None = None) -> list[str]:
+    """Body part of every panel of ``gm`` (see the module docstring)."""
+    cfg = cfg or WrapConfig()
+    parts = []
+    for i, name in enumerate(gm.panel_names):
+        nm = name.lower()
+        idx, M, n = panel_frame(gm, i)
+        c = gm.x0[idx].mean(0)
+        rot = np.degrees(np.arctan2(M[1, 0], M[0, 0]))  # in-plane rotation of the panel's x axis
+        if "hood" in nm or c[1] > cfg.neck_y:
+            parts.append("flat")
+        elif ("sleeve" in nm or "cuff" in nm) and "pant" not in nm and c[1] > 85:
+            parts.append("arm_l" if c[0] > 0 else "arm_r")
+        elif abs(abs(rot) - 0) > 10 and abs(abs(rot) - 180) > 10 and abs(c[0]) > 12 and c[1] > 95:
+            parts.append("arm_l" if c[0] > 0 else "arm_r")
+        elif "pant" in nm or "leg" in nm:
+            parts.append("pants")
+        else:
+            parts.append("torso")
+    return parts
+
+
+# --------------------------------------------------------------------------- wrapping
+def _girth(s, u, pid, side, bins):
+    """Girth W(s) per height bin: the length of the union of the panels' lateral extents,
+    front (side > 0) and back (side < 0) added (panels overlapping in the flat layout, e.g. a
+    waistband over a bodice's hem, count once), interpolated over empty bins."""
+    k = np.clip(np.digitize(s, bins) - 1, 0, len(bins) - 2)
+    nb = len(bins) - 1
+    W = np.zeros(nb)
+    for sg in (1.0, -1.0):
+        iv = []  # per panel: (lo, hi) per bin
+        for p in np.unique(pid[side == sg]):
+            m = (pid == p) & (side == sg)
+            lo = np.full(nb, np.inf)
+            hi = np.full(nb, -np.inf)
+            np.minimum.at(lo, k[m], u[m])
+            np.maximum.at(hi, k[m], u[m])
+            iv.append((lo, hi))
+        if not iv:
+            continue
+        lo = np.stack([a for a, _ in iv], 1)  # (nb, P)
+        hi = np.stack([b for _, b in iv], 1)
+        order = np.argsort(lo, axis=1)
+        lo = np.take_along_axis(lo, order, 1)
+        hi = np.take_along_axis(hi, order, 1)
+        for b in range(nb):
+            ok = np.isfinite(lo[b])
+            total, cur_lo, cur_hi = 0.0, None, None
+            for a, c in zip(lo[b, ok], hi[b, ok]):
+                if cur_hi is None or a > cur_hi:
+                    if cur_hi is not None:
+                        total += cur_hi - cur_lo
+                    cur_lo, cur_hi = a, c
+                else:
+                    cur_hi = max(cur_hi, c)
+            if cur_hi is not None:
+                total += cur_hi - cur_lo
+            W[b] += total
+    centres = 0.5 * (bins[1:] + bins[:-1])
+    ok = W > 0
+    if not ok.any():
+        return np.zeros(len(s))
+    return np.interp(s, centres[ok], W[ok])
+
+
+def _wrap(p, pid, normals, axis_fn, e, w, radius_fn, bins):
+    """Wrap points ``p`` (N, 3) of panels ``pid`` around the axis ``axis_fn(s)`` (direction e),
+    lateral direction ``w``; returns the wrapped points."""
+    a0 = axis_fn(np.zeros(1))[0]
+    s = (p - a0) @ e
+    a = axis_fn(s)
+    d = p - a
+    u = d @ w
+    nrm = normals[pid]
+    nrm = nrm - (nrm @ e)[:, None] * e  # in the plane perpendicular to the axis
+    side = np.sign((d * nrm).sum(1))
+    side[side == 0] = 1.0
+    W = _girth(s, u, pid, side * np.sign(nrm @ normals[pid[0]] + 1e-9), bins)
+    r = np.maximum(W / (2 * np.pi), radius_fn(s))
+    nout = nrm * side[:, None]
+    nout /= np.maximum(np.linalg.norm(nout, axis=1, keepdims=True), 1e-12)
+    wl = w - (nout * w).sum(1, keepdims=True) * nout
+    wl /= np.maximum(np.linalg.norm(wl, axis=1, keepdims=True), 1e-12)
+    th = np.clip(u / r, -np.pi, np.pi)
+    return a + r[:, None] * (np.cos(th)[:, None] * nout + np.sin(th)[:, None] * wl)
+
+
+def _quarter_ellipse(a, b, n=65):
+    """Arc length table of ``(a cos phi, b sin phi)``, phi in [0, pi/2]: (phi, cumulative length)."""
+    phi = np.linspace(0, np.pi / 2, n)
+    p = np.stack([a * np.cos(phi), b * np.sin(phi)], 1)
+    return phi, np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+
+
+def bend_shoulders(x, pov, idx_panels, grid, sec, margin=1.5, col=1.5, min_top=135.0, max_lift=10.0):
+    """Bend the tops of bodice panels over the shoulders, in vertical planes ``x = const``:
+    above ``y_b`` a column of cloth at depth ``a`` from the torso axis follows a quarter ellipse
+    (half-axes ``a`` across, ``b`` up) that ends on the body's centre plane at the first height
+    ``y_peak`` with ``margin`` clearance above the body, with its arc length equal to the cloth's
+    length above ``y_b``; front and back panels then meet over the shoulder. Columns whose top
+    is below ``min_top`` (armholes) or that are too short to reach over stay unbent."""
+    x = x.copy()
+    cols = []  # per panel and column: (vertex ids, top index, y_top, a, y_peak, sign)
+    for q in idx_panels:
+        vid = np.where(pov == q)[0]
+        p = x[vid]
+        zc = sec.at("zc", p[:, 1])
+        sign = np.sign(np.median(p[:, 2] - zc))
+        k = np.floor(p[:, 0] / col).astype(int)
+        for c in np.unique(k):
+            m = np.where(k == c)[0]
+            pc = p[m]
+            top = int(np.argmax(pc[:, 1]))
+            y_top = pc[top, 1]
+            if y_top < min_top:
+                continue
+            zc_top = sec.at("zc", np.array([y_top]))[0]
+            a = abs(pc[top, 2] - zc_top)
+            if a < 2.0:
+                continue
+            ys = np.arange(y_top - 20.0, y_top + 15.0, 0.5)
+            d = grid.query(np.stack([np.full(len(ys), pc[top, 0]), ys, sec.at("zc", ys)], 1), with_grad=False)
+            ok = d >= margin
+            clear = np.array([ok[i:i + 5].all() for i in range(len(ys))])
+            if not clear.any():
+                continue
+            cols.append((vid[m], y_top, a, ys[np.argmax(clear)], sign))
+    if not cols:
+        return x
+    # bodices cut for a lower shoulder than this body's: lift them (all together, at most
+    # max_lift) so that most shoulder columns can reach over; gravity settles them later
+    need = np.array([yp + 0.3 * a - yt for _, yt, a, yp, _ in cols])
+    lift = float(np.clip(np.percentile(need, 75), 0.0, max_lift))
+    x[:, 1] += lift  # the whole garment: no seam opens
+    for vm, y_top, a, y_peak, sign in cols:
+        pc = x[vm]
+        y_top += lift
+        if True:  # noqa: SIM108
+            delta = y_top - y_peak
+            if delta <= 0.05 * a:
+                continue
+            # solve Q(a, b) - b = delta for b (decreasing in b)
+            lo, hi = 0.0, 200.0
+            for _ in range(40):
+                b = 0.5 * (lo + hi)
+                _, L = _quarter_ellipse(a, b)
+                if L[-1] - b > delta:
+                    lo = b
+                else:
+                    hi = b
+            b = 0.5 * (lo + hi)
+            y_b = y_peak - b
+            phi, L = _quarter_ellipse(a, b)
+            above = pc[:, 1] > y_b
+            if not above.any():
+                continue
+            t = np.clip(pc[above, 1] - y_b, 0, L[-1])
+            ph = np.interp(t, L, phi)
+            zcb = sec.at("zc", np.array([y_b]))[0]
+            dz = np.abs(pc[above, 2] - zcb)
+            pc[above, 1] = y_b + b * np.sin(ph)
+            pc[above, 2] = zcb + sign * dz * np.cos(ph)
+            x[vm] = pc
+    return x
+
+
+def prewrap(gm, body=None, grid=None, cfg: WrapConfig | None = None):
+    """A copy of ``gm`` whose ``x0`` is wrapped around the body (see the module docstring)."""
+    from .body import load_body
+
+    cfg = cfg or WrapConfig()
+    body = load_body() if body is None and grid is None else body
+    grid = body.grid(1.0) if grid is None else grid
+    sec = BodySections(grid)
+    parts = panel_parts(gm, cfg)
+    normals = np.array([panel_frame(gm, i)[2] for i in range(len(gm.panel_names))])
+    pov = gm.panel_of_vertex
+    part_v = np.array(parts)[pov]
+    x = gm.x0.copy()
+    bins = np.arange(-10.0, 250.0, cfg.bin)
+    ey, ex = np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0])
+
+    def torso_axis(s):
+        return np.stack([np.zeros_like(s), s, sec.at("zc", s)], 1)
+
+    def torso_r(s):
+        return sec.at("r", s) + cfg.margin
+
+    tor = (part_v == "torso") | (part_v == "pants")
+    if tor.any():
+        x[tor] = _wrap(gm.x0[tor], pov[tor], normals, torso_axis, ey, ex, torso_r, bins)
+    if cfg.shoulders:
+        bodice = [i for i, pt in enumerate(parts) if pt == "torso" and x[pov == i, 1].min() < 125.0
+                  and x[pov == i, 1].max() > 125.0]
+        x = bend_shoulders(x, pov, bodice, grid, sec)
+    pants = part_v == "pants"
+    if pants.any():
+        for sgn in (1.0, -1.0):
+            # a leg's panels: pants vertices on this side of x = 0 (by panel centre)
+            cx = np.array([gm.x0[pov == i, 0].mean() for i in range(len(parts))])
+            m = pants & (np.sign(cx[pov]) == sgn)
+            if not m.any():
+                continue
+
+            def leg_axis(s, sgn=sgn):
+                return np.stack([sgn * sec.at("leg_x", s), s, sec.at("leg_z", s)], 1)
+
+            def leg_r(s):
+                return sec.at("leg_r", s) + cfg.margin
+
+            # centre each panel on the leg axis at every height (GarmentCode lays the legs
+            # out beside each other, not around the leg)
+            p = gm.x0[m].copy()
+            pid = pov[m]
+            k = np.clip(np.digitize(p[:, 1], bins) - 1, 0, len(bins) - 2)
+            for q in np.unique(pid):
+                mq = pid == q
+                lo = np.full(len(bins), np.inf)
+                hi = np.full(len(bins), -np.inf)
+                np.minimum.at(lo, k[mq], p[mq, 0])
+                np.maximum.at(hi, k[mq], p[mq, 0])
+                mid = 0.5 * (lo + hi)
+                ok = np.isfinite(mid)
+                cen = np.interp(p[mq, 1], 0.5 * (bins[:-1] + bins[1:])[ok[:-1]], mid[:-1][ok[:-1]])
+                p[mq, 0] += sgn * sec.at("leg_x", p[mq, 1]) - cen
+            leg = _wrap(p, pid, normals, leg_axis, ey, ex, leg_r, bins)
+            t = np.clip((gm.x0[m, 1] - (sec.crotch - cfg.blend)) / (2 * cfg.blend), 0.0, 1.0)[:, None]
+            x[m] = t * x[m] + (1 - t) * leg
+    chain = arm_chain(body)
+    radii = arm_radii(body)
+    for part, sgn in (("arm_l", 1.0), ("arm_r", -1.0)):
+        m = part_v == part
+        if not m.any():
+            continue
+        mirror = np.array([sgn, 1.0, 1.0])
+        sh, wr = chain[0] * mirror, chain[2] * mirror
+        L = np.linalg.norm(wr - sh)
+        e = (wr - sh) / L
+        # the lateral direction: in the panels' (common) plane, perpendicular to the arm
+        n0 = normals[pov[m]].mean(0)
+        n0 /= max(np.linalg.norm(n0), 1e-12)
+        ep = e - (e @ n0) * n0
+        ep /= np.linalg.norm(ep)
+        w = np.cross(n0, ep)
+        if w[1] < 0:  # consistent for both arms: w points up-ish
+            w = -w
+
+        def arm_axis(s, sh=sh, ep=ep):
+            return sh[None, :] + s[:, None] * ep[None, :]
+
+        def arm_r(s, L=L):
+            return np.interp(s, [0.0, 0.5 * L, L], radii[:3]) + cfg.margin
+
+        x[m] = _wrap(gm.x0[m], pov[m], normals, arm_axis, ep, w, arm_r, bins - 50.0)
+    return dataclasses.replace(gm, x0=x)
