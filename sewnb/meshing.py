@@ -154,6 +154,19 @@ def _newton_step(x, d, g):
     return x - d[:, None] * g / g2
 
 
+def _descent_step(x, d, g):
+    """Endpoint descent on d_p: the Newton step ``d g / |g|^2`` where ``|g| >= 1``, else ``d g / |g|``.
+
+    A distance field never asks to move further than its value. A learned d_p has *rounded*
+    minima (min d_p > 0, gradient -> 0 at the tip), where the plain Newton step ``d / |g|``
+    explodes and scatters the candidates of one endpoint into several DBSCAN clusters; capping
+    the step at ``d`` leaves them oscillating within ~min d_p of the tip. Exact fields
+    (``|g| = 1``) take the same step as Newton.
+    """
+    g2 = np.maximum((g ** 2).sum(-1, keepdims=True), 1e-12)
+    return x - d[:, None] * g / np.maximum(g2, np.sqrt(g2))
+
+
 # ----------------------------------------------------------------------------- topology
 def _largest_component(faces: np.ndarray) -> tuple[np.ndarray, int]:
     from scipy.sparse import coo_matrix
@@ -434,7 +447,7 @@ def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTI
                 s["verts"][s["proj"]] = _newton_step(s["verts"][s["proj"]], val[:m, 0], gc[:m])
             if do_e:
                 s["dp"] = val[m:, 1]  # d_p before this last step: a conservative convergence test
-                s["pts"] = _newton_step(s["pts"], val[m:, 1], gp[m:])
+                s["pts"] = _descent_step(s["pts"], val[m:, 1], gp[m:])
     return [_finish(s, cluster_eps, min_samples, converge_tol) for s in state]
 
 
