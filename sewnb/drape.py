@@ -65,6 +65,8 @@ class DrapeConfig:
     erode_from_y: float = 90.0     # cm: erosion ramps in over 10 cm above this height (upper torso) ...
     erode_half_width: float = 20.0  # cm: ... and within this |x| (0.55 shoulder width; limbs keep their size)
     self_distance: float = 1.5  # cm: cloth-cloth repulsion between vertices > 2 rings apart (0: off)
+    collide_last_only: bool = False  # contact only after the last local/global iteration of a frame (with dt=1/120: fewer self-intersections, same DSR)
+    seam_slack: float = 0.0    # cm: >0 bounds the pull: a seam's target gap is at most this much below its current gap (1.5: same DSR on 20 generated, slower)
     weld_distance: float = 1.5  # cm: stitched pairs this close are welded (start, and when the seams have closed); 0: off
     prewrap: bool = False      # wrap the flat panels around the body first (sewnb.placement; measured worse on real garments so far)
     max_frames: int = 400
@@ -377,15 +379,26 @@ class ClothSolver:
             if frame == close and not c.collide_while_closing:
                 x = S.push_out(x)  # seams closed through the body: back to the nearest surface
             # seam gaps shrink linearly to zero; no gravity and no friction while closing
-            rhs_fixed = mh * y + c.seam * (S.A.T @ (gap0 * s))
+            target = gap0 * s
+            if c.seam_slack > 0 and len(target):
+                # bounded pull: the target gap is never more than seam_slack closer than the
+                # current gap, so a seam blocked by the body cannot crush the cloth around it
+                now = S.A @ x
+                ln = np.linalg.norm(now, axis=1, keepdims=True)
+                lo = np.maximum(ln - c.seam_slack, 0.0) / np.maximum(ln, 1e-12)
+                tn = np.linalg.norm(target, axis=1, keepdims=True)
+                target = np.where(tn >= ln - c.seam_slack, target, now * lo)
+            rhs_fixed = mh * y + c.seam * (S.A.T @ target)
             solve, mu = S.solve, (0.0 if closing else c.friction)
             d_start = S.grid.query(x, with_grad=False)
             xn = y.copy()
-            for _ in range(c.iterations):
+            for it in range(c.iterations):
                 att = xn.copy()
                 att[:, 1] = y_att
                 rhs = rhs_fixed + S._rhs_stretch(xn) + S.att[:, None] * att
                 xn = solve(rhs)
+                if c.collide_last_only and it < c.iterations - 1:
+                    continue
                 if c.collide_while_closing or not closing:
                     if c.self_distance > 0:
                         xn = S.self_repel(xn)

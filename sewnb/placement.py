@@ -37,7 +37,9 @@ class WrapConfig:
     margin: float = 2.0        # cm outside the body's equivalent cross-section radius
     bin: float = 2.0           # cm, height bins of the girth W(s)
     neck_y: float = 146.0      # cm: panels centred above this stay flat (hoods)
-    shoulders: bool = True     # bend bodice tops over the shoulders (bend_shoulders)
+    chest_y: float = 115.0     # cm: above this the torso wrap radius does not shrink upwards
+    lift: bool = True          # lift the garment so that bodice shoulder seams lie above the body
+    shoulders: bool = True     # fold bodice tops over the shoulders (bend_shoulders)
     blend: float = 6.0         # cm: pants blend from the leg wrap to the torso wrap over +-blend around the crotch
 
 
@@ -177,13 +179,16 @@ def _girth(s, u, pid, side, bins):
     centres = 0.5 * (bins[1:] + bins[:-1])
     ok = W > 0
     if not ok.any():
-        return np.zeros(len(s))
-    return np.interp(s, centres[ok], W[ok])
+        return np.zeros(len(centres))
+    return np.interp(centres, centres[ok], W[ok])
 
 
-def _wrap(p, pid, normals, axis_fn, e, w, radius_fn, bins):
+def _wrap(p, pid, normals, axis_fn, e, w, radius_fn, bins, slope=0.35, monotone_above=None):
     """Wrap points ``p`` (N, 3) of panels ``pid`` around the axis ``axis_fn(s)`` (direction e),
-    lateral direction ``w``; returns the wrapped points."""
+    lateral direction ``w``; returns the wrapped points. The radius profile only ever grows from
+    ``max(W / 2 pi, radius_fn)``: its slope is limited to ``slope`` (abrupt radius changes
+    would shear the cloth) and above ``monotone_above`` it does not shrink upwards (bodice
+    straps keep the angle of the chest below them)."""
     a0 = axis_fn(np.zeros(1))[0]
     s = (p - a0) @ e
     a = axis_fn(s)
@@ -193,8 +198,21 @@ def _wrap(p, pid, normals, axis_fn, e, w, radius_fn, bins):
     nrm = nrm - (nrm @ e)[:, None] * e  # in the plane perpendicular to the axis
     side = np.sign((d * nrm).sum(1))
     side[side == 0] = 1.0
-    W = _girth(s, u, pid, side * np.sign(nrm @ normals[pid[0]] + 1e-9), bins)
-    r = np.maximum(W / (2 * np.pi), radius_fn(s))
+    Wb = _girth(s, u, pid, side * np.sign(nrm @ normals[pid[0]] + 1e-9), bins)
+    centres = 0.5 * (bins[1:] + bins[:-1])
+    rb = np.maximum(Wb / (2 * np.pi), radius_fn(centres))
+    lo_s, hi_s = s.min() - bins[1] + bins[0], s.max() + bins[1] - bins[0]
+    inside = (centres >= lo_s) & (centres <= hi_s)
+    if monotone_above is not None:
+        up = np.where(inside & (centres > monotone_above))[0]
+        if len(up):
+            rb[up] = np.maximum.accumulate(rb[up])
+    step = slope * (bins[1] - bins[0])
+    for i in range(1, len(rb)):
+        rb[i] = max(rb[i], rb[i - 1] - step) if inside[i] and inside[i - 1] else rb[i]
+    for i in range(len(rb) - 2, -1, -1):
+        rb[i] = max(rb[i], rb[i + 1] - step) if inside[i] and inside[i + 1] else rb[i]
+    r = np.interp(s, centres, rb)
     nout = nrm * side[:, None]
     nout /= np.maximum(np.linalg.norm(nout, axis=1, keepdims=True), 1e-12)
     wl = w - (nout * w).sum(1, keepdims=True) * nout
@@ -210,75 +228,93 @@ def _quarter_ellipse(a, b, n=65):
     return phi, np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
 
 
-def bend_shoulders(x, pov, idx_panels, grid, sec, margin=1.5, col=1.5, min_top=135.0, max_lift=10.0):
+def _solve_b(a, delta):
+    """Vertical half-axis ``b`` of the quarter ellipse (a across) whose arc exceeds ``b`` by
+    ``delta`` (0 < delta < a; the excess decreases from a at b = 0 to 0 as b grows)."""
+    lo, hi = 0.0, 400.0
+    for _ in range(40):
+        b = 0.5 * (lo + hi)
+        if _quarter_ellipse(a, b)[1][-1] - b > delta:
+            lo = b
+        else:
+            hi = b
+    return 0.5 * (lo + hi)
+
+
+def bend_shoulders(x, pov, idx_panels, grid, sec, margin=1.5, col=1.5, min_top=135.0, max_lift=10.0, bend=True):
     """Bend the tops of bodice panels over the shoulders, in vertical planes ``x = const``:
-    above ``y_b`` a column of cloth at depth ``a`` from the torso axis follows a quarter ellipse
-    (half-axes ``a`` across, ``b`` up) that ends on the body's centre plane at the first height
-    ``y_peak`` with ``margin`` clearance above the body, with its arc length equal to the cloth's
-    length above ``y_b``; front and back panels then meet over the shoulder. Columns whose top
-    is below ``min_top`` (armholes) or that are too short to reach over stay unbent."""
+    above ``y_b`` the cloth at depth ``a`` from the torso axis follows a quarter ellipse (half
+    axes ``a`` across, ``b`` up) that ends on the body's centre plane at the first height
+    ``y_peak`` with ``margin`` clearance above the body, its arc length equal to the cloth's
+    length above ``y_b``; front and back panels then meet over the shoulder. ``y_b`` and ``b``
+    are found per 1.5 cm column of a panel, smoothed across columns and interpolated in x, so
+    the map is continuous; columns whose top is below ``min_top`` (armholes) or that cannot
+    reach over stay unbent. If most shoulder columns sit too low for this body, the whole
+    garment is first lifted (at most ``max_lift``; gravity settles it later). ``bend=False``
+    only lifts, so that the shoulder seams lie above the body (they then close over it)."""
     x = x.copy()
-    cols = []  # per panel and column: (vertex ids, top index, y_top, a, y_peak, sign)
+    panels = []  # per panel: vertex ids, sign, columns [(xc, y_top, a, y_peak or nan)]
     for q in idx_panels:
         vid = np.where(pov == q)[0]
         p = x[vid]
-        zc = sec.at("zc", p[:, 1])
-        sign = np.sign(np.median(p[:, 2] - zc))
+        sign = np.sign(np.median(p[:, 2] - sec.at("zc", p[:, 1])))
         k = np.floor(p[:, 0] / col).astype(int)
+        cols = []
         for c in np.unique(k):
-            m = np.where(k == c)[0]
-            pc = p[m]
+            pc = p[k == c]
             top = int(np.argmax(pc[:, 1]))
-            y_top = pc[top, 1]
-            if y_top < min_top:
-                continue
-            zc_top = sec.at("zc", np.array([y_top]))[0]
-            a = abs(pc[top, 2] - zc_top)
-            if a < 2.0:
-                continue
-            ys = np.arange(y_top - 20.0, y_top + 15.0, 0.5)
-            d = grid.query(np.stack([np.full(len(ys), pc[top, 0]), ys, sec.at("zc", ys)], 1), with_grad=False)
-            ok = d >= margin
-            clear = np.array([ok[i:i + 5].all() for i in range(len(ys))])
-            if not clear.any():
-                continue
-            cols.append((vid[m], y_top, a, ys[np.argmax(clear)], sign))
-    if not cols:
+            y_top, xc = pc[top, 1], (c + 0.5) * col
+            a = abs(pc[top, 2] - sec.at("zc", np.array([y_top]))[0])
+            y_peak = np.nan
+            if y_top >= min_top and a >= 2.0:
+                ys = np.arange(y_top - 20.0, y_top + 15.0, 0.5)
+                d = grid.query(np.stack([np.full(len(ys), pc[top, 0]), ys, sec.at("zc", ys)], 1), with_grad=False)
+                ok = d >= margin
+                clear = np.array([ok[i:i + 5].all() for i in range(len(ys))])
+                if clear.any():
+                    y_peak = ys[np.argmax(clear)]
+            cols.append((xc, y_top, a, y_peak))
+        panels.append((vid, sign, np.array(cols, float).reshape(-1, 4)))
+    over = 0.3 if bend else 0.0
+    need = np.concatenate([c[:, 3] + over * c[:, 2] - c[:, 1] for _, _, c in panels]) if panels else np.zeros(0)
+    need = need[np.isfinite(need)]
+    if not len(need):
         return x
-    # bodices cut for a lower shoulder than this body's: lift them (all together, at most
-    # max_lift) so that most shoulder columns can reach over; gravity settles them later
-    need = np.array([yp + 0.3 * a - yt for _, yt, a, yp, _ in cols])
     lift = float(np.clip(np.percentile(need, 75), 0.0, max_lift))
     x[:, 1] += lift  # the whole garment: no seam opens
-    for vm, y_top, a, y_peak, sign in cols:
-        pc = x[vm]
-        y_top += lift
-        if True:  # noqa: SIM108
-            delta = y_top - y_peak
-            if delta <= 0.05 * a:
-                continue
-            # solve Q(a, b) - b = delta for b (decreasing in b)
-            lo, hi = 0.0, 200.0
-            for _ in range(40):
-                b = 0.5 * (lo + hi)
-                _, L = _quarter_ellipse(a, b)
-                if L[-1] - b > delta:
-                    lo = b
-                else:
-                    hi = b
-            b = 0.5 * (lo + hi)
-            y_b = y_peak - b
-            phi, L = _quarter_ellipse(a, b)
-            above = pc[:, 1] > y_b
-            if not above.any():
-                continue
-            t = np.clip(pc[above, 1] - y_b, 0, L[-1])
-            ph = np.interp(t, L, phi)
-            zcb = sec.at("zc", np.array([y_b]))[0]
-            dz = np.abs(pc[above, 2] - zcb)
-            pc[above, 1] = y_b + b * np.sin(ph)
-            pc[above, 2] = zcb + sign * dz * np.cos(ph)
-            x[vm] = pc
+    for vid, sign, cols in (panels if bend else []):
+        xc, y_top, a, y_peak = cols.T
+        y_top = y_top + lift
+        ok = np.isfinite(y_peak) & (y_top - y_peak > 0.05 * a)
+        if not ok.any():
+            continue
+        # one hinge per panel (a smooth map): the median shoulder column sets the quarter
+        # ellipse's height b and the hinge y_b = y_peak - b; every vertex above the hinge
+        # follows the ellipse with its own depth as the horizontal half-axis
+        am = float(np.median(a[ok]))
+        yp = float(np.median(y_peak[ok]))
+        dm = float(np.median(np.minimum(y_top[ok] - y_peak[ok], 0.95 * a[ok])))
+        bb = _solve_b(am, dm)
+        y_b = yp - bb
+        p = x[vid]
+        above = p[:, 1] > y_b
+        if not above.any():
+            continue
+        pa = p[above]
+        zcb = sec.at("zc", np.array([y_b]))[0]
+        av = np.maximum(np.abs(pa[:, 2] - zcb), 1e-3)
+        phi = np.linspace(0, np.pi / 2, 65)
+        ex = av[:, None] * np.cos(phi)
+        ey = bb * np.sin(phi)[None, :]
+        L = np.concatenate([np.zeros((len(pa), 1)),
+                            np.cumsum(np.hypot(np.diff(ex, axis=1), np.diff(ey, axis=1)), 1)], 1)
+        t = pa[:, 1] - y_b
+        ph = np.array([np.interp(tt, LL, phi) for tt, LL in zip(t, L)])
+        over = np.clip(t - L[:, -1], 0.0, 1.0)  # past the centre plane: at most 1 cm further
+        pa[:, 1] = y_b + bb * np.sin(ph)
+        pa[:, 2] = zcb + sign * (av * np.cos(ph) - over)
+        p[above] = pa
+        x[vid] = p
     return x
 
 
@@ -306,11 +342,11 @@ def prewrap(gm, body=None, grid=None, cfg: WrapConfig | None = None):
 
     tor = (part_v == "torso") | (part_v == "pants")
     if tor.any():
-        x[tor] = _wrap(gm.x0[tor], pov[tor], normals, torso_axis, ey, ex, torso_r, bins)
-    if cfg.shoulders:
+        x[tor] = _wrap(gm.x0[tor], pov[tor], normals, torso_axis, ey, ex, torso_r, bins, monotone_above=cfg.chest_y)
+    if cfg.shoulders or cfg.lift:
         bodice = [i for i, pt in enumerate(parts) if pt == "torso" and x[pov == i, 1].min() < 125.0
                   and x[pov == i, 1].max() > 125.0]
-        x = bend_shoulders(x, pov, bodice, grid, sec)
+        x = bend_shoulders(x, pov, bodice, grid, sec, bend=cfg.shoulders)
     pants = part_v == "pants"
     if pants.any():
         for sgn in (1.0, -1.0):
@@ -337,8 +373,8 @@ def prewrap(gm, body=None, grid=None, cfg: WrapConfig | None = None):
                 hi = np.full(len(bins), -np.inf)
                 np.minimum.at(lo, k[mq], p[mq, 0])
                 np.maximum.at(hi, k[mq], p[mq, 0])
-                mid = 0.5 * (lo + hi)
-                ok = np.isfinite(mid)
+                ok = np.isfinite(lo) & np.isfinite(hi)
+                mid = np.where(ok, 0.5 * (np.where(ok, lo, 0.0) + np.where(ok, hi, 0.0)), 0.0)
                 cen = np.interp(p[mq, 1], 0.5 * (bins[:-1] + bins[1:])[ok[:-1]], mid[:-1][ok[:-1]])
                 p[mq, 0] += sgn * sec.at("leg_x", p[mq, 1]) - cen
             leg = _wrap(p, pid, normals, leg_axis, ey, ex, leg_r, bins)

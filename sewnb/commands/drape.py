@@ -19,6 +19,8 @@ def register(sub):
                    help="wrap the flat panels around the body before draping (default: DrapeConfig.prewrap)")
     p.add_argument("--weld-distance", type=float, default=None,
                    help="cm: weld stitched pairs closer than this (0: seams stay constraints; default: DrapeConfig)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a DrapeConfig field (repeatable), e.g. --set dt=0.01 --set friction=0.3")
     p.add_argument("--body", default=None, help="mean_all (default), a measurements YAML or an OBJ body")
     p.add_argument("--quiet", action="store_true", help="print only the summary")
     add_json_option(p)
@@ -72,6 +74,22 @@ def run(args) -> int:
     cfg_kw = {"resolution": args.resolution}
     if args.max_frames:
         cfg_kw["max_frames"] = args.max_frames
+    from dataclasses import fields
+    from fractions import Fraction
+
+    from ..drape import DrapeConfig
+    from ..errors import ConfigError
+
+    types = {f.name: f.type for f in fields(DrapeConfig)}
+    for kv in args.set:
+        k, _, v = kv.partition("=")
+        if k not in types:
+            raise ConfigError(f"--set: unknown DrapeConfig field {k!r}; known: {sorted(types)}")
+        try:
+            cfg_kw[k] = (v.lower() in ("1", "true", "yes")) if types[k] in (bool, "bool") else (
+                int(v) if types[k] in (int, "int") else float(Fraction(v)))
+        except ValueError as e:
+            raise ConfigError(f"--set {kv}: {e}") from e
     if args.prewrap is not None:
         cfg_kw["prewrap"] = args.prewrap
     if args.weld_distance is not None:

@@ -1,0 +1,82 @@
+"""Pre-wrapping panels around the body (sewnb.placement) and seam welding in the drape."""
+import numpy as np
+import pytest
+
+from sewnb import body as B
+from sewnb import drape as D
+from sewnb import panel_mesh as pm
+from sewnb import placement as P
+from sewnb.pattern import Edge, Panel, Pattern, Stitch
+
+FAR = B.SDFGrid(np.full((3, 3, 3), 100.0), np.array([-500.0, -500.0, -500.0]), 500.0)  # no body
+
+pytestmark = pytest.mark.usefixtures("module_cache")
+
+
+def rect(name, w, h, T=(0, 0, 0), R=(0, 0, 0)):
+    v = np.array([[0, 0], [w, 0], [w, h], [0, h]], float)
+    return Panel(name, v, [Edge(i, (i + 1) % 4) for i in range(4)], translation=np.array(T, float),
+                 rotation=np.array(R, float))
+
+
+def skirt_tube(w=70.0, h=40.0, gap=45.0):
+    """GarmentCode-like flat layout: a front panel at z = +gap/2, a back panel (turned 180
+    degrees about Y) at z = -gap/2, side seams open by ``gap``."""
+    a = rect("skirt_front", w, h, T=(-w / 2, 60, gap / 2))
+    b = rect("skirt_back", w, h, T=(w / 2, 60, -gap / 2), R=(0, 180, 0))
+    return Pattern("tube", {"skirt_front": a, "skirt_back": b},
+                   [Stitch(("skirt_front", 1), ("skirt_back", 3)), Stitch(("skirt_front", 3), ("skirt_back", 1))])
+
+
+@pytest.fixture(scope="module")
+def grid():
+    return B.load_body().grid(2.0)
+
+
+def seam_gaps(gm, x):
+    i, j, k = gm.seams.T
+    t = gm.seam_t[:, None]
+    return np.linalg.norm(x[i] - (1 - t) * x[j] - t * x[k], axis=1)
+
+
+def test_wrap_closes_side_seams_and_keeps_lengths(grid):
+    gm = pm.garment_mesh(skirt_tube(), 2.0)
+    assert P.panel_parts(gm) == ["torso", "torso"]
+    w = P.prewrap(gm, grid=grid, cfg=P.WrapConfig(lift=False, shoulders=False))
+    assert seam_gaps(gm, gm.x0).max() > 40
+    assert seam_gaps(w, w.x0).max() < 2.0  # the two halves meet at the sides
+    e = gm.edges()
+    ratio = np.linalg.norm(w.x0[e[:, 0]] - w.x0[e[:, 1]], axis=1) / np.linalg.norm(
+        gm.x0[e[:, 0]] - gm.x0[e[:, 1]], axis=1)
+    assert np.median(ratio) == pytest.approx(1.0, abs=0.01)  # arc length kept ...
+    assert np.percentile(ratio, 1) > 0.85 and np.percentile(ratio, 99) < 1.25  # ... up to the radius steps between 2 cm height bins
+    # girth 140 cm (looser than the hips) -> radius 140 / 2 pi around the torso axis, outside the body
+    r = np.hypot(w.x0[:, 0], w.x0[:, 2] - P.BodySections(grid).at("zc", w.x0[:, 1]))
+    assert np.median(r) == pytest.approx(140 / (2 * np.pi), rel=0.08)
+    assert (grid.query(w.x0, with_grad=False) > 0).mean() > 0.95
+
+
+def test_sleeves_and_hoods_get_their_parts():
+    s = rect("left_sleeve_f", 20, 15, T=(25, 125, 15), R=(0, 0, -45))
+    h = rect("left_hood", 20, 25, T=(5, 150, 10))
+    gm = pm.garment_mesh(Pattern("p", {"left_sleeve_f": s, "left_hood": h}, []), 3.0)
+    assert P.panel_parts(gm) == ["arm_l", "flat"]
+
+
+def test_weld_groups_merge_close_pairs_only():
+    gm = pm.garment_mesh(skirt_tube(gap=0.0), 2.0)
+    inv = D.weld_groups(gm, gm.x0, 1.0)
+    n_pairs = len(gm.seams)
+    assert inv.max() + 1 == gm.n_vertices - n_pairs  # every stitched pair (coincident) merged
+    far = pm.garment_mesh(skirt_tube(gap=30.0), 2.0)
+    assert np.array_equal(D.weld_groups(far, far.x0, 1.0), np.arange(far.n_vertices))
+    f = inv[gm.faces]
+    assert ((f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])).all()
+
+
+def test_welded_drape_keeps_seams_shut_and_returns_every_vertex():
+    gm = pm.garment_mesh(skirt_tube(gap=6.0), 2.0)
+    r = D.ClothSolver(gm, FAR, D.DrapeConfig(gravity=0.0, max_frames=120, weld_distance=1.5)).run()
+    assert r.x.shape == gm.x0.shape and np.isfinite(r.x).all()
+    assert r.seam_gap_max < 1e-9  # closed, then welded: exactly shut
+    assert not r.diverged
