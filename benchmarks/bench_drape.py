@@ -67,8 +67,13 @@ def main(argv=None):
 
         p = load_pattern(spec)
         t = time.time()
+        cfg = DrapeConfig()
         gm = garment_mesh(p, 2.0)
-        res = ClothSolver(gm, grid, DrapeConfig()).run()
+        if cfg.prewrap:
+            from sewnb.placement import prewrap
+
+            gm = prewrap(gm, body, grid)
+        res = ClothSolver(gm, grid, cfg).run()
         total = time.time() - t
         row = check(gm, res, grid, Thresholds(resolution=2.0))
         rows.append({"what": f"drape {p.name} ({p.n_panels} panels, {gm.n_vertices} vertices, 2 cm)", "value": total, "unit": "s"})

@@ -7,13 +7,19 @@ Cloth model (cm, g, s), rest shape = the 2D panels (:class:`sewnb.panel_mesh.Gar
   the 2D rest triangle) and ``R_t`` its polar rotation (Bouaziz et al. 2014);
 * bending ``E_b = k_b sum_i |(L x)_i|^2 / A_i`` with the cotangent Laplacian of the rest mesh;
 * seams: ``E_seam = k_seam sum_c |x_i - (1 - t) x_j - t x_k - g_c|^2`` where the target gap
-  ``g_c`` shrinks to zero while the garment closes (GarmentCode-style sewing);
+  ``g_c`` shrinks to zero while the garment closes (GarmentCode-style sewing); stitched vertex
+  pairs (t in {0, 1}) closer than ``weld_distance`` are welded into one simulated vertex at the
+  start and again when the closing ends (GarmentCodeData welds too), so closed seams cannot
+  reopen; rest shapes stay per triangle, so each side keeps its own panel geometry;
 * gravity, attachments (``lower_interface`` / ``strapless_top`` vertices held at their height
   by springs while the garment settles), body collision at a thickness ``eps`` against an SDF
   grid with Coulomb friction;
 * cloth-cloth contact: vertices closer than ``self_distance`` that are more than two rings apart
   in the mesh (seams count as edges) are pushed apart (KD-tree pairs), before the body
   collision of every local/global iteration, so folds and layers do not pass through each other.
+
+Optionally (``prewrap``) the flat panels are first wrapped around the body
+(:mod:`sewnb.placement`); off by default: not yet better on the measured sets.
 
 Solver: projective dynamics (Liu et al. 2013) with implicit Euler frames: per frame a few
 local (polar projections) / global (one prefactored sparse solve per axis) iterations, then

@@ -6,8 +6,9 @@ than 0.03 cm per frame), more than 35 cloth edges cross the body, or more than 3
 pierce non-adjacent cloth triangles - counts at its ~1 cm triangulation. Edge counts grow as
 ``(1 cm / h)^2`` with the resolution h, so the thresholds here are ``35 (1/h)^2`` and
 ``300 (1/h)^2``; a point counts as inside the body below ``max(0.1, h^2 / 40)`` cm (the sag of an
-h-cm chord on a 5 cm limb). sewnb adds ``seams_open`` (a seam gap above 1 cm after the solve; the drape
-keeps seams as stiff constraints, so an open seam is a failure, not a weld artefact).
+h-cm chord on a 5 cm limb). sewnb adds ``seams_open`` (a seam gap above 1 cm after the solve: the drape welds
+stitched vertex pairs only once they are within ``DrapeConfig.weld_distance``, every other seam
+stays a stiff constraint, so an open seam is a failure, not a weld artefact).
 Every kind is reported separately; a sample succeeds only if it has none.
 """
 from __future__ import annotations

@@ -1,0 +1,80 @@
+"""Draping success rate per garment family, from a ``python -m sewnb drape --json`` result.
+
+    SEWNB_THREADS=1 .venv/bin/python -m sewnb drape --data DIR --json dsr.json
+    .venv/bin/python benchmarks/bench_dsr.py --data DIR --json dsr.json [--out family.json]
+
+The family of a sample is ``design.meta.family`` of its ``*_design_params.yaml`` (sewnb's
+generator) or, for GarmentCodeData samples (specification only), guessed from panel names:
+pants panels -> ``pants`` (``jumpsuit`` with a bodice), a bodice (``*torso``) with a skirt ->
+``dress``, a bodice alone -> ``top``, otherwise ``skirt``. Prints samples, successes and the
+count of each failure kind per family (a sample may fail several ways).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from collections import defaultdict
+from pathlib import Path
+
+from sewnb.dsr import KINDS
+from sewnb.report import emit
+
+
+def family_of(spec: Path) -> str:
+    dp = next(iter(spec.parent.glob("*_design_params.yaml")), None)
+    if dp is not None:
+        import yaml
+
+        try:
+            fam = (yaml.safe_load(dp.read_text()) or {}).get("design", {}).get("meta", {}).get("family")
+            if fam:
+                return str(fam)
+        except yaml.YAMLError:
+            pass
+    names = [n.lower() for n in json.loads(spec.read_text()).get("pattern", {}).get("panels", {})]
+    pants = any("pant" in n for n in names)
+    torso = any("torso" in n for n in names)
+    skirt = any("skirt" in n for n in names)
+    if pants:
+        return "jumpsuit" if torso else "pants"
+    if torso:
+        return "dress" if skirt else "top"
+    return "skirt"
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--data", required=True, help="the folder given to 'sewnb drape --data'")
+    ap.add_argument("--json", required=True, help="the file given to 'sewnb drape --json'")
+    ap.add_argument("--out", default=None, help="also write the per-family numbers as flat JSON")
+    args = ap.parse_args(argv)
+    from sewnb.commands.drape import find_specs
+
+    res = json.loads(Path(args.json).read_text())
+    fam = {}
+    for s in find_specs(args.data):
+        name = s.parent.name if s.name.endswith("_specification.json") else s.stem
+        fam[name] = family_of(s)
+    rows = defaultdict(lambda: {"samples": 0, "succeeded": 0, **{k: 0 for k in KINDS}})
+    for key, val in res.items():
+        if not (key.startswith("sample/") and key.endswith("/failures")):
+            continue
+        name = key.split("/")[1]
+        r = rows[fam.get(name, "?")]
+        r["samples"] += 1
+        kinds = [] if val in ("-", "") else str(val).split(",")
+        r["succeeded"] += not kinds
+        for k in kinds:
+            r[k] += 1
+    table = []
+    for f in sorted(rows):
+        r = rows[f]
+        table.append({"family": f, **r, "dsr": r["succeeded"] / max(r["samples"], 1)})
+    tot = {k: sum(r[k] for r in rows.values()) for k in ["samples", "succeeded", *KINDS]}
+    table.append({"family": "all", **tot, "dsr": tot["succeeded"] / max(tot["samples"], 1)})
+    emit(table, title=f"DSR per family: {args.data}", json_path=args.out, key="family")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
