@@ -405,15 +405,16 @@ def snap_to_loop(vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, cent
 def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTION, eps: float = 0.03,
                    n_project: int = 2, n_descent: int = 3, cluster_eps: float | None = None,
                    min_samples: int = 1, converge_tol: float | None = None, dtype=None,
-                   coarse: int = 4) -> list[PanelMesh]:
+                   coarse: int = 4, ridge_tol: float | None = None, ridge_radius: float = 0.15) -> list[PanelMesh]:
     """Mesh ``batch_size`` panels of a batched field (§3.1 Inference); one forward pass per iteration.
 
     ``eps``: keep grid points with ``d_p < eps`` as endpoint candidates (must exceed half a
     cell diagonal and be below the smallest endpoint separation); ``cluster_eps``: DBSCAN radius
     (default a quarter of a cell); ``converge_tol``: drop candidates whose ``d_p`` is still above
     it after descent (default ``eps / 4``); ``coarse``: coarse-to-fine grid evaluation
-    (:func:`grid_values`). Gradients are taken only at the projected vertices and the endpoint
-    candidates.
+    (:func:`grid_values`); ``ridge_tol`` (off by default): merge cluster centres closer than
+    ``ridge_radius`` with no d_p ridge between them (:func:`merge_by_ridge`). Gradients are taken
+    only at the projected vertices and the endpoint candidates.
     """
     import torch
 
@@ -448,10 +449,66 @@ def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTI
             if do_e:
                 s["dp"] = val[m:, 1]  # d_p before this last step: a conservative convergence test
                 s["pts"] = _descent_step(s["pts"], val[m:, 1], gp[m:])
-    return [_finish(s, cluster_eps, min_samples, converge_tol) for s in state]
+    for s in state:
+        ok = s["dp"] < converge_tol
+        s["converged"] = s["pts"][ok]
+        s["centres"] = _cluster_centres(s["converged"], cluster_eps, min_samples)
+    if ridge_tol is not None:
+        merged = merge_by_ridge(field_fn, [s["centres"] for s in state], ridge_tol, ridge_radius, dtype)
+        for s, c in zip(state, merged):
+            s["centres"] = c
+    return [_finish(s) for s in state]
 
 
-def _finish(s, cluster_eps, min_samples, converge_tol) -> PanelMesh:
+def merge_by_ridge(field_fn, centres: list, tol: float, radius: float, dtype=None, n_samples: int = 9) -> list:
+    """Merge endpoint centres of one endpoint that DBSCAN split: two centres closer than ``radius``
+    are the same endpoint when d_p has no ridge between them, i.e. ``max d_p`` on the segment
+    exceeds the larger of their own d_p by less than ``tol``. (Between two *distinct* endpoints
+    a distance ``s`` apart, d_p rises to ``s / 2`` at the middle; a rounded learned minimum
+    stays flat.) Each merged group keeps its member with the smallest d_p. One batched forward
+    pass for all panels; ``centres`` is a list of (k_b, 2) arrays, as is the result.
+    """
+    import torch
+
+    dtype = dtype or torch.float32
+    t = np.linspace(0.0, 1.0, n_samples)
+    pairs, pts = [], []
+    for c in centres:
+        c = np.asarray(c, float).reshape(-1, 2)
+        i, j = np.triu_indices(len(c), 1)
+        near = np.linalg.norm(c[i] - c[j], axis=1) < radius
+        i, j = i[near], j[near]
+        pairs.append((i, j))
+        seg = c[i][:, None] + t[None, :, None] * (c[j] - c[i])[:, None]  # (P, n, 2)
+        pts.append(np.concatenate([c, seg.reshape(-1, 2)]))
+    if not any(len(i) for i, _ in pairs):
+        return [np.asarray(c, float).reshape(-1, 2) for c in centres]
+    vals = _eval(field_fn, pts, dtype)
+    out = []
+    for c, (i, j), v in zip(centres, pairs, vals):
+        c = np.asarray(c, float).reshape(-1, 2)
+        k = len(c)
+        own, seg = v[:k, 1], v[k:, 1].reshape(len(i), n_samples)
+        parent = np.arange(k)
+
+        def find(a):
+            while parent[a] != a:
+                parent[a] = parent[parent[a]]
+                a = parent[a]
+            return a
+
+        flat = seg.max(1) - np.maximum(own[i], own[j]) < tol
+        for a, b in zip(i[flat], j[flat]):
+            ra, rb = find(a), find(b)
+            if ra != rb:
+                parent[max(ra, rb)] = min(ra, rb)
+        roots = np.array([find(a) for a in range(k)], dtype=np.int64)
+        keep = [np.flatnonzero(roots == r)[np.argmin(own[roots == r])] for r in np.unique(roots)]
+        out.append(c[np.sort(np.asarray(keep, dtype=np.int64))])
+    return out
+
+
+def _finish(s) -> PanelMesh:
     info = dict(n_candidates=s["n_cand"], n_loops=0, n_dropped_components=0, empty=False, cell=s["h"])
     faces = s["faces"]
     if len(faces) == 0:
@@ -464,10 +521,9 @@ def _finish(s, cluster_eps, min_samples, converge_tol) -> PanelMesh:
     areas = [abs(_loop_area(verts[lp])) for lp in loops]
     loop = loops[int(np.argmax(areas))]
     info["n_loops"] = len(loops)
-    ok = s["dp"] < converge_tol
-    centres = _cluster_centres(s["pts"][ok], cluster_eps, min_samples)
+    centres = s["centres"]
     info["n_clusters"] = len(centres)
-    info["converged"] = s["pts"][ok]
+    info["converged"] = s["converged"]
     verts, faces, loop, pos, kept = snap_to_loop(verts, faces, loop, centres, reach=s["h"], sdf_grid=s["dc"])
     info["n_dropped_endpoints"] = len(centres) - len(kept)
     centres = kept

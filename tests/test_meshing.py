@@ -210,3 +210,39 @@ def test_two_pieces_keep_the_largest_and_report_the_rest():
     m = M.extract_meshes(union, 1, resolution=64)[0]
     assert m.info["n_dropped_components"] == 1 and m.n_edges == 4 and m.info["n_dropped_endpoints"] == 4
     assert iou(big, m.boundary()) > 0.999
+
+
+def _rounded_udf(ends, r=0.02):
+    """A learned-looking d_p: the distance to ``ends`` with rounded minima (min value r, zero gradient)."""
+    e = torch.tensor(ends, dtype=torch.float32)
+
+    def fn(x):
+        d = torch.cdist(x, e.expand(x.shape[0], -1, -1)).min(-1).values
+        rounded = torch.sqrt(d ** 2 + r ** 2)
+        return torch.stack([rounded, rounded], -1)
+
+    return fn
+
+
+def test_endpoint_descent_step_is_capped_on_rounded_minima():
+    """Near a rounded minimum |grad| -> 0: the Newton step d/|g| shoots far off, the capped one stays."""
+    fn = _rounded_udf([[0.0, 0.0]])
+    x = np.array([[0.004, 0.0]])
+    xt = torch.tensor(x, dtype=torch.float32, requires_grad=True)
+    d = fn(xt[None])[0, :, 1]
+    g = torch.autograd.grad(d.sum(), xt)[0].numpy()
+    d = d.detach().numpy()
+    assert np.linalg.norm(M._newton_step(x, d, g)) > 0.05
+    assert np.linalg.norm(M._descent_step(x, d, g)) < 0.025
+    g1 = np.array([[1.0, 0.0]])  # an exact distance field: the same step as Newton
+    assert np.allclose(M._descent_step(x, np.array([0.004]), g1), M._newton_step(x, np.array([0.004]), g1))
+
+
+def test_merge_by_ridge_joins_split_clusters_but_not_close_endpoints():
+    fn = _rounded_udf([[0.0, 0.0], [0.1, 0.0]])
+    split = [np.array([[0.012, 0.0], [-0.012, 0.005], [0.1, 0.0]]), np.zeros((0, 2))]
+    out = M.merge_by_ridge(fn, split, tol=0.01, radius=0.15)
+    assert len(out[0]) == 2 and len(out[1]) == 0
+    assert np.abs(out[0][:, 0] - [0.0, 0.1]).max() < 0.02   # one centre per endpoint
+    far = M.merge_by_ridge(fn, [np.array([[0.0, 0.0], [0.1, 0.0]])], tol=0.01, radius=0.15)
+    assert len(far[0]) == 2  # d_p rises to ~0.05 between distinct endpoints 0.1 apart
