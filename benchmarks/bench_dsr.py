@@ -1,7 +1,7 @@
 """Draping success rate per garment family, from a ``python -m sewnb drape --json`` result.
 
     SEWNB_THREADS=1 .venv/bin/python -m sewnb drape --data DIR --json dsr.json
-    .venv/bin/python benchmarks/bench_dsr.py --data DIR --json dsr.json [--out family.json]
+    .venv/bin/python benchmarks/bench_dsr.py --data DIR --json dsr.json [--json part2.json] [--out family.json]
 
 The family of a sample is ``design.meta.family`` of its ``*_design_params.yaml`` (sewnb's
 generator) or, for GarmentCodeData samples (specification only), guessed from panel names:
@@ -45,12 +45,15 @@ def family_of(spec: Path) -> str:
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--data", required=True, help="the folder given to 'sewnb drape --data'")
-    ap.add_argument("--json", required=True, help="the file given to 'sewnb drape --json'")
+    ap.add_argument("--json", required=True, action="append",
+                    help="the file given to 'sewnb drape --json' (repeatable: a run split in parts)")
     ap.add_argument("--out", default=None, help="also write the per-family numbers as flat JSON")
     args = ap.parse_args(argv)
     from sewnb.commands.drape import find_specs
 
-    res = json.loads(Path(args.json).read_text())
+    res = {}
+    for j in args.json:
+        res.update(json.loads(Path(j).read_text()))
     fam = {}
     for s in find_specs(args.data):
         name = s.parent.name if s.name.endswith("_specification.json") else s.stem
