@@ -181,6 +181,14 @@ def test_train_evaluate_reconstruct_commands(tmp_path, monkeypatch):
                  "--resolution", "48", "--json", str(out_json)]) == 0
     ev = json.loads(out_json.read_text())
     assert ev["all/n"] == 4 and 0.0 <= ev["all/iou"] <= 1.0 and "torso/iou" in ev
+    # the stored test scores can be recomputed (whole test split of its own data only)
+    assert main(["evaluate", "vae", "--data", str(data), "--checkpoint", "v", "--split", "all",
+                 "--update-metrics"]) == 2
+    assert main(["evaluate", "vae", "--data", str(data), "--checkpoint", "v", "--split", "test",
+                 "--resolution", "48", "--update-metrics"]) == 0
+    updated = checkpoints.read_info("v").metrics  # re-hashed: read_info verifies the manifest
+    assert updated["test"]["n"] == len(vae_train.load_items(vae_train.split_files(data, "test")))
+    assert updated["test_mesher"]["resolution"] == 48 and updated["steps"] == 3
     out = tmp_path / "rec"
     assert main(["reconstruct", "--data", str(data), "--out", str(out), "--checkpoint", "v", "--limit", "2"]) == 0
     rep = json.loads((out / "reconstruct_report.json").read_text())

@@ -28,6 +28,9 @@ def _add_vae(p):
     p.add_argument("--limit", type=int, default=None, help="at most this many panels")
     p.add_argument("--resolution", type=int, default=None, help="meshing grid resolution")
     p.add_argument("--batch", type=int, default=16, help="panels meshed per batch")
+    p.add_argument("--update-metrics", action="store_true",
+                   help="store the scores as the checkpoint's metrics.json 'test' block (test split of its "
+                        "training data only; use after changing the mesher defaults)")
     add_json_option(p)
 
 
@@ -42,9 +45,35 @@ def evaluate_vae_command(args) -> int:
     mesh_kw = {"resolution": args.resolution} if args.resolution else None
     rows = vae_eval.reconstruct(model, vae_eval.panel_dataset(items, info.config), args.batch, mesh_kw)
     title = f"VAE {args.checkpoint} on {args.data} ({split} split: {len(files)} garments, {len(rows)} panels)"
-    emit(vae_eval.summarize(rows), title, args.json, key="group",
+    summary = vae_eval.summarize(rows)
+    emit(summary, title, args.json, key="group",
          extra={"checkpoint": args.checkpoint, "data": str(args.data), "split": split})
+    if args.update_metrics:
+        _update_metrics(args, model, info, summary, split)
     return 0
+
+
+def _update_metrics(args, model, info, summary, split) -> None:
+    """Rewrite the checkpoint's test scores (and its manifest): only for the test split of the data
+    it was trained on, with the whole split, so the stored numbers stay held-out numbers."""
+    import sys
+    from pathlib import Path
+
+    from .. import checkpoints, vae_eval
+    from ..errors import ConfigError
+
+    trained_on = info.metrics.get("data")
+    if split != "test" or args.limit is not None or trained_on is None \
+            or Path(trained_on).resolve() != Path(args.data).resolve():
+        raise ConfigError(f"--update-metrics needs the whole test split of the checkpoint's own data "
+                          f"({trained_on}), got --data {args.data} --split {split} --limit {args.limit}")
+    metrics = dict(info.metrics)
+    metrics["test"] = {k: v for k, v in summary[0].items() if k != "group"}
+    metrics["test_families"] = {r["group"]: {k: v for k, v in r.items() if k != "group"} for r in summary[1:]}
+    metrics["test_mesher"] = {**vae_eval.MESH_DEFAULTS, **({"resolution": args.resolution} if args.resolution else {})}
+    metrics["test_command"] = "python -m sewnb " + " ".join(sys.argv[1:])
+    checkpoints.save(args.checkpoint, model, info.config, metrics)
+    print(f"updated the test block of {args.checkpoint}/metrics.json")
 
 
 MODELS = {"vae": (_add_vae, evaluate_vae_command)}
