@@ -24,6 +24,7 @@ import sewnb
 from sewnb import fields as F
 from sewnb import meshing as M
 from sewnb.report import emit
+from sewnb.vae_eval import MESH_DEFAULTS
 
 
 def mlp_field(batch: int, checkpoint: str | None):
@@ -83,6 +84,11 @@ def speed_rows(resolutions, batches, checkpoint):
             t, c = time_it(lambda: M.extract_meshes(field, b, resolution=res))
             rows.append(dict(field=name, resolution=res, batch=b, ms_per_panel=1000 * t / b,
                              cpu_ms_per_panel=1000 * c / b))
+            # the thresholds `evaluate vae` uses for learned fields (6 descent steps, ridge merge)
+            kw = {**MESH_DEFAULTS, "resolution": res}
+            t, c = time_it(lambda: M.extract_meshes(field, b, **kw))
+            rows.append(dict(field=f"{name}, vae_eval.MESH_DEFAULTS", resolution=res, batch=b,
+                             ms_per_panel=1000 * t / b, cpu_ms_per_panel=1000 * c / b))
     return rows
 
 

@@ -37,11 +37,14 @@ from .models.vae import PanelVAE, VAEConfig, build_vae, kl_divergence
 _TUTORIAL = {
     "model": VAEConfig(z_dim=32, enc_channels=(32, 64, 128), enc_k=16, enc_stride=4, enc_blocks=1,
                        dec_hidden=128, dec_layers=4, n_freq=6, act="softplus").to_dict(),
-    "train": dict(steps=1000, batch_size=32, lr=1e-3, weight_decay=0.0, lr_schedule="cosine", warmup=50,
+    # lr 3e-3 (was 1e-3): after 300 steps val loss 0.126 vs 0.146, val IoU 0.69 vs 0.60 (64 val panels)
+    "train": dict(steps=1000, batch_size=32, lr=3e-3, weight_decay=0.0, lr_schedule="cosine", warmup=50,
                   grad_clip=1.0, val_every=250, ckpt_every=250, log_every=25, seed=0),
     "loss": dict(lambda_grad=0.1, lambda_kl=1e-5, udf_trunc=0.3, n_eik=256),
+    # pool 8: epochs reuse the query sets of epoch e mod 8 (see PanelFieldDataset); n_boundary 128
+    # instead of 256 was 18 % faster per step but worse per step (val 0.148 vs 0.146 after 300)
     "sampling": dict(n_boundary=256, n_query=1024, uniform=0.2, near_boundary=0.55, near_endpoint=0.25,
-                     sigma_boundary=[0.01, 0.08], sigma_endpoint=0.03, max_segment=0.01),
+                     sigma_boundary=[0.01, 0.08], sigma_endpoint=0.03, max_segment=0.01, pool=8),
 }
 _PAPER = {  # the paper gives no sizes; these follow DeepSDF/ISP-scale decoders and a full PT encoder
     "model": VAEConfig(z_dim=64, enc_channels=(64, 128, 256, 512), enc_k=16, enc_stride=4, enc_blocks=2,
@@ -53,6 +56,12 @@ _PAPER = {  # the paper gives no sizes; these follow DeepSDF/ISP-scale decoders 
                      sigma_boundary=[0.005, 0.05], sigma_endpoint=0.02, max_segment=0.005),
 }
 PRESETS = {"tutorial": _TUTORIAL, "paper": _PAPER}
+
+# The shipped ``vae_tutorial`` checkpoint is a longer run of the tutorial preset (issue 4 allows up to
+# 2 h on the 2-core machine): ``python -m sewnb generate --n 600 --seed 1 --out DIR`` then
+# ``python -m sewnb train vae --preset tutorial --steps 6000 --data DIR --out vae_tutorial``.
+# Its config is ``preset_config("tutorial", steps=SHIPPED_STEPS)``; its metrics.json has the wall time.
+SHIPPED_STEPS = 6000
 
 
 def preset_config(name: str = "tutorial", steps: int | None = None) -> dict:
