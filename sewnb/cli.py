@@ -31,6 +31,15 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def command_line() -> str:
+    """This process's command line as a user would type it (``python -m sewnb ...``)."""
+    import sys
+
+    if sys.argv[0].endswith("__main__.py"):
+        return "python -m sewnb " + " ".join(sys.argv[1:])
+    return " ".join(sys.argv)
+
+
 def add_json_option(p: argparse.ArgumentParser) -> None:
     """``--json FILE``: every report command writes its numbers as flat JSON too."""
     p.add_argument("--json", metavar="FILE", default=None, help="also write the numbers as flat JSON")

@@ -469,12 +469,14 @@ def merge_by_ridge(field_fn, centres: list, tol: float, radius: float, dtype=Non
     pass for all panels; ``centres`` is a list of (k_b, 2) arrays, as is the result.
     """
     import torch
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
 
     dtype = dtype or torch.float32
     t = np.linspace(0.0, 1.0, n_samples)
+    centres = [np.asarray(c, float).reshape(-1, 2) for c in centres]
     pairs, pts = [], []
     for c in centres:
-        c = np.asarray(c, float).reshape(-1, 2)
         i, j = np.triu_indices(len(c), 1)
         near = np.linalg.norm(c[i] - c[j], axis=1) < radius
         i, j = i[near], j[near]
@@ -482,28 +484,16 @@ def merge_by_ridge(field_fn, centres: list, tol: float, radius: float, dtype=Non
         seg = c[i][:, None] + t[None, :, None] * (c[j] - c[i])[:, None]  # (P, n, 2)
         pts.append(np.concatenate([c, seg.reshape(-1, 2)]))
     if not any(len(i) for i, _ in pairs):
-        return [np.asarray(c, float).reshape(-1, 2) for c in centres]
+        return centres
     vals = _eval(field_fn, pts, dtype)
     out = []
     for c, (i, j), v in zip(centres, pairs, vals):
-        c = np.asarray(c, float).reshape(-1, 2)
         k = len(c)
         own, seg = v[:k, 1], v[k:, 1].reshape(len(i), n_samples)
-        parent = np.arange(k)
-
-        def find(a):
-            while parent[a] != a:
-                parent[a] = parent[parent[a]]
-                a = parent[a]
-            return a
-
         flat = seg.max(1) - np.maximum(own[i], own[j]) < tol
-        for a, b in zip(i[flat], j[flat]):
-            ra, rb = find(a), find(b)
-            if ra != rb:
-                parent[max(ra, rb)] = min(ra, rb)
-        roots = np.array([find(a) for a in range(k)], dtype=np.int64)
-        keep = [np.flatnonzero(roots == r)[np.argmin(own[roots == r])] for r in np.unique(roots)]
+        g = coo_matrix((np.ones(int(flat.sum())), (i[flat], j[flat])), shape=(k, k))
+        _, group = connected_components(g, directed=False)
+        keep = [np.flatnonzero(group == r)[np.argmin(own[group == r])] for r in np.unique(group)]
         out.append(c[np.sort(np.asarray(keep, dtype=np.int64))])
     return out
 

@@ -130,6 +130,15 @@ def summarize(rows: list[dict]) -> list[dict]:
     return out
 
 
+def test_metrics(summary: list[dict]) -> dict:
+    """The ``test`` (overall) and ``test_families`` blocks of a checkpoint's metrics.json from
+    :func:`summarize` rows."""
+    if not summary:
+        return {}
+    strip = lambda r: {k: v for k, v in r.items() if k != "group"}  # noqa: E731
+    return {"test": strip(summary[0]), "test_families": {r["group"]: strip(r) for r in summary[1:]}}
+
+
 def load_vae(name: str = "vae_tutorial", root=None):
     """``(model, info)`` of a stored VAE checkpoint (verified by :func:`sewnb.checkpoints.load`)."""
     from . import checkpoints

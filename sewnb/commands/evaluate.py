@@ -8,7 +8,7 @@ folder's test split when it declares splits, else every garment (e.g. real GCD s
 """
 from __future__ import annotations
 
-from ..cli import add_json_option, add_model_subcommands
+from ..cli import add_json_option, add_model_subcommands, command_line
 
 
 def resolve_split(data, split: str):
@@ -56,7 +56,6 @@ def evaluate_vae_command(args) -> int:
 def _update_metrics(args, model, info, summary, split) -> None:
     """Rewrite the checkpoint's test scores (and its manifest): only for the test split of the data
     it was trained on, with the whole split, so the stored numbers stay held-out numbers."""
-    import sys
     from pathlib import Path
 
     from .. import checkpoints, vae_eval
@@ -68,10 +67,9 @@ def _update_metrics(args, model, info, summary, split) -> None:
         raise ConfigError(f"--update-metrics needs the whole test split of the checkpoint's own data "
                           f"({trained_on}), got --data {args.data} --split {split} --limit {args.limit}")
     metrics = dict(info.metrics)
-    metrics["test"] = {k: v for k, v in summary[0].items() if k != "group"}
-    metrics["test_families"] = {r["group"]: {k: v for k, v in r.items() if k != "group"} for r in summary[1:]}
+    metrics.update(vae_eval.test_metrics(summary))
     metrics["test_mesher"] = {**vae_eval.MESH_DEFAULTS, **({"resolution": args.resolution} if args.resolution else {})}
-    metrics["test_command"] = "python -m sewnb " + " ".join(sys.argv[1:])
+    metrics["test_command"] = command_line()
     checkpoints.save(args.checkpoint, model, info.config, metrics)
     print(f"updated the test block of {args.checkpoint}/metrics.json")
 

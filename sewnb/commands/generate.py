@@ -118,19 +118,16 @@ def _record_run(out, params: dict) -> None:
     """Append this run's arguments (and the command line that reproduces it; the output
     path is left as ``<this folder>`` so the file does not depend on where the folder lives) to ``OUT/sewnb_generate.json``,
     so a checkpoint trained on the folder can record how its data was made."""
-    import json
-
     from ..io_utils import atomic_write_json
 
-    path = out / RUNS_FILE
-    runs = json.loads(path.read_text())["runs"] if path.is_file() else []
+    runs = read_runs(out)
     cmd = f"python -m sewnb generate --n {params['n']} --seed {params['seed']} --out <this folder>"
     cmd += "".join([f" --family {params['family']}" if params["family"] else "",
                     " --random-bodies" if params["random_bodies"] else "",
                     f" --start {params['start']}" if params["start"] else ""])
     if not any(r.get("command") == cmd for r in runs):
         runs.append({**params, "command": cmd})
-    atomic_write_json(path, {"runs": runs})
+    atomic_write_json(out / RUNS_FILE, {"runs": runs})
 
 
 def read_runs(folder) -> list[dict]:

@@ -7,9 +7,7 @@ with wall time, machine and the command). Later issues add models to :data:`MODE
 """
 from __future__ import annotations
 
-import sys
-
-from ..cli import add_model_subcommands
+from ..cli import add_model_subcommands, command_line
 
 
 def _add_vae(p):
@@ -43,8 +41,7 @@ def train_vae_command(args) -> int:
         shutil.rmtree(run_dir)
     t0 = time.time()
     model, metrics = vae_train.train_vae(cfg, train_items, val_items, run_dir=run_dir)
-    metrics["command"] = "python -m sewnb " + " ".join(sys.argv[1:]) if sys.argv[0].endswith("__main__.py") \
-        else " ".join(sys.argv)
+    metrics["command"] = command_line()
     metrics["data"] = str(args.data)
     from .generate import read_runs
 
@@ -55,10 +52,8 @@ def train_vae_command(args) -> int:
     if args.eval_limit:
         test_items = vae_train.load_items(vae_train.split_files(args.data, "test"))[: args.eval_limit]
         rows = vae_eval.reconstruct(model, vae_eval.panel_dataset(test_items, cfg), progress=True)
-        summary = vae_eval.summarize(rows)
-        if summary:
-            metrics["test"] = {k: v for k, v in summary[0].items() if k != "group"}
-            metrics["test_families"] = {r["group"]: {k: v for k, v in r.items() if k != "group"} for r in summary[1:]}
+        metrics.update(vae_eval.test_metrics(vae_eval.summarize(rows)))
+        if "test" in metrics:
             print(" ".join(f"test {k}={v:.4g}" for k, v in metrics["test"].items() if isinstance(v, float)))
     metrics["total_wall_s"] = round(time.time() - t0, 1)
     path = checkpoints.save(name, model, cfg, metrics)
