@@ -441,13 +441,13 @@ def weld_groups(gm, x: np.ndarray, dist: float, inv: np.ndarray | None = None) -
     """(V,) compact group index of every garment vertex: stitched vertex pairs (seam rows with
     t in {0, 1}) closer than ``dist`` at positions ``x`` are merged, on top of the groups
     ``inv``. Pairs whose merge would collapse a triangle (two corners in one group) are skipped."""
+    from collections import defaultdict
+
     V = gm.n_vertices
-    parent = np.arange(V) if inv is None else np.asarray(inv).copy()
-    # parent as union-find over group representatives: start from the existing groups
-    if inv is not None:
-        first = np.full(int(np.max(inv)) + 1, -1)
-        for a in range(V - 1, -1, -1):
-            first[inv[a]] = a
+    parent = np.arange(V)
+    if inv is not None:  # union-find over group representatives (each group's smallest vertex)
+        first = np.full(int(np.max(inv)) + 1, V)
+        np.minimum.at(first, inv, np.arange(V))
         parent = first[inv]
 
     def find(a):
@@ -456,14 +456,10 @@ def weld_groups(gm, x: np.ndarray, dist: float, inv: np.ndarray | None = None) -
             a = parent[a]
         return a
 
-    face_groups = [set() for _ in range(V)]  # faces touching each vertex, to forbid collapses
+    faces_of = defaultdict(set)  # faces touching each group, to forbid collapses
     for fi, f in enumerate(gm.faces):
         for a in f:
-            face_groups[a].add(fi)
-    members = {}
-    for a in range(V):
-        members.setdefault(find(a), [a])if find(a) not in members else members[find(a)].append(a)
-    faces_of = {r: set().union(*(face_groups[m] for m in ms)) for r, ms in members.items()}
+            faces_of[find(a)].add(fi)
     for (i, j, k), t in zip(gm.seams, gm.seam_t):
         if min(t, 1 - t) > 1e-6:
             continue
@@ -475,7 +471,7 @@ def weld_groups(gm, x: np.ndarray, dist: float, inv: np.ndarray | None = None) -
             continue  # already one vertex, or they share a triangle
         lo, hi = min(ra, rb), max(ra, rb)
         parent[hi] = lo
-        faces_of[lo] = faces_of[lo] | faces_of.pop(hi)
+        faces_of[lo] = faces_of[lo] | faces_of.pop(hi, set())
     roots = np.array([find(a) for a in range(V)])
     return np.unique(roots, return_inverse=True)[1]
 
