@@ -35,6 +35,20 @@ def test_reads_layout_and_splits(folder):
     assert read_split(ds.split_file)["train"] == ids[:4]
 
 
+def test_fingerprint_tracks_the_garments_not_the_location(folder, tmp_path):
+    import shutil
+
+    from sewnb.data import fingerprint
+
+    root, ids = folder
+    copy = tmp_path / "copy"
+    shutil.copytree(root, copy)
+    assert fingerprint(copy) == fingerprint(root)  # same files elsewhere: same fingerprint
+    spec = copy / "data" / ids[0] / f"{ids[0]}_specification.json"
+    spec.write_bytes(spec.read_bytes().replace(b"1", b"2", 1))
+    assert fingerprint(copy) != fingerprint(root)  # one changed number: a different dataset
+
+
 def test_errors_name_the_folder(tmp_path):
     with pytest.raises(SewnbError, match="does not exist"):
         GCDDataset(tmp_path / "missing")

@@ -189,6 +189,12 @@ def test_train_evaluate_reconstruct_commands(tmp_path, monkeypatch):
     updated = checkpoints.read_info("v").metrics  # re-hashed: read_info verifies the manifest
     assert updated["test"]["n"] == len(vae_train.load_items(vae_train.split_files(data, "test")))
     assert updated["test_mesher"]["resolution"] == 48 and updated["steps"] == 3
+    assert updated["data_sha256"] == info.metrics["data_sha256"]
+    # a folder regenerated with different garments since training is refused for rescoring
+    spec = data / "g00" / "g00_specification.json"
+    spec.write_text(spec.read_text().replace("left_ftorso", "left_ftorso", 1) + " ")
+    assert main(["evaluate", "vae", "--data", str(data), "--checkpoint", "v", "--split", "test",
+                 "--resolution", "48", "--update-metrics"]) == 2
     out = tmp_path / "rec"
     assert main(["reconstruct", "--data", str(data), "--out", str(out), "--checkpoint", "v", "--limit", "2"]) == 0
     rep = json.loads((out / "reconstruct_report.json").read_text())

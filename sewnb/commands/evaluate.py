@@ -66,7 +66,15 @@ def _update_metrics(args, model, info, summary, split) -> None:
             or Path(trained_on).resolve() != Path(args.data).resolve():
         raise ConfigError(f"--update-metrics needs the whole test split of the checkpoint's own data "
                           f"({trained_on}), got --data {args.data} --split {split} --limit {args.limit}")
+    from ..data import fingerprint
+
+    now = fingerprint(args.data)
+    if info.metrics.get("data_sha256", now) != now:
+        raise ConfigError(f"{args.data} is not the data {args.checkpoint} was trained on: its spec files changed "
+                          f"since training (sha256 {now[:12]} vs {info.metrics['data_sha256'][:12]}); "
+                          f"retrain with the documented command instead of rescoring")
     metrics = dict(info.metrics)
+    metrics["data_sha256"] = now  # checkpoints trained before fingerprints existed get the rescored data's
     metrics.update(vae_eval.test_metrics(summary))
     metrics["test_mesher"] = {**vae_eval.MESH_DEFAULTS, **({"resolution": args.resolution} if args.resolution else {})}
     metrics["test_command"] = command_line()

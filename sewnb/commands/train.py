@@ -43,7 +43,10 @@ def train_vae_command(args) -> int:
     model, metrics = vae_train.train_vae(cfg, train_items, val_items, run_dir=run_dir)
     metrics["command"] = command_line()
     metrics["data"] = str(args.data)
+    from ..data import fingerprint
     from .generate import read_runs
+
+    metrics["data_sha256"] = fingerprint(args.data)
 
     metrics["data_commands"] = [r["command"] for r in read_runs(args.data)]
     metrics["n_train_garments"] = len(train_files)
