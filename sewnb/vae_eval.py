@@ -130,6 +130,54 @@ def summarize(rows: list[dict]) -> list[dict]:
     return out
 
 
+def decoder_ceiling(model, dataset, idx, steps: int = 300, lr: float = 1e-2) -> list[dict]:
+    """Encoder or decoder? For panels ``idx``, optimise z directly (the decoder frozen) on the
+    panel's own queries with the L1 terms of Eq. 3-4, starting from the encoder's mu, then mesh both.
+
+    If the optimised z meshes much better than mu, the encoder is the bottleneck (amortisation gap);
+    if not, no z makes this decoder draw the panel (capacity / training). Rows: pattern, panel,
+    family, ``loss_mu``, ``loss_opt`` (best over the steps), ``iou_mu``, ``iou_opt``, edge counts.
+    """
+    model.eval()
+    for p in model.parameters():
+        p.requires_grad_(False)
+    rows = []
+    try:
+        for i in np.atleast_1d(idx):
+            b = dataset[int(i)]
+            q, sdf, udf = b["query"][None], b["sdf"], b["udf"]
+            z0 = encode(model, dataset, [int(i)])
+
+            def loss_of(z):
+                out = model.decode(q, z)[0]
+                return (out[:, 0] - sdf).abs().mean() + (out[:, 1] - udf).abs().mean()
+
+            z = z0.clone().requires_grad_(True)
+            opt = torch.optim.Adam([z], lr=lr)
+            best, z_best = float(loss_of(z0).detach()), z0.clone()
+            loss_mu = best
+            for _ in range(steps):
+                loss = loss_of(z)
+                if float(loss.detach()) < best:
+                    best, z_best = float(loss.detach()), z.detach().clone()
+                opt.zero_grad()
+                loss.backward()
+                opt.step()
+            pat, name = dataset.names[int(i)]
+            row = dict(pattern=pat, panel=name, family=M.panel_family(name), loss_mu=loss_mu, loss_opt=best)
+            with torch.enable_grad():
+                (m_mu, m_opt), _ = decode_meshes(model, torch.cat([z0, z_best]))
+            for tag, m in (("mu", m_mu), ("opt", m_opt)):
+                sc = score_panel(m, dataset.frames[int(i)], dataset.panels[int(i)])
+                row.update({f"iou_{tag}": sc["iou"], f"edges_{tag}": sc["n_edges_pred"]})
+            row["edges_true"] = int(dataset.panels[int(i)].n_edges)
+            rows.append(row)
+    finally:
+        for p in model.parameters():
+            p.requires_grad_(True)
+    return rows
+
+
 def test_metrics(summary: list[dict]) -> dict:
     """The ``test`` (overall) and ``test_families`` blocks of a checkpoint's metrics.json from
     :func:`summarize` rows."""

@@ -220,6 +220,23 @@ def test_rebuild_drops_stitches_that_would_share_a_decoded_edge():
     assert validate_pattern(out) == []
 
 
+def test_decoder_ceiling_finds_a_better_latent_than_a_broken_encoder():
+    """With the encoder re-initialised, mu is meaningless; optimising z alone must mesh much better."""
+    torch.manual_seed(0)
+    cfg = tiny_config(steps=80)
+    model, _ = vae_train.train_vae(cfg, items(8), None, progress=False)
+    torch.manual_seed(1)
+    model.encoder = build_vae(cfg).encoder  # untrained: its latents are noise to this decoder
+    ds = vae_eval.panel_dataset(items(8)[:2], cfg, seed=1)
+    rows = vae_eval.decoder_ceiling(model, ds, [0, 1], steps=150, lr=5e-2)
+    assert [r["panel"] for r in rows] == ["p0", "p1"]
+    for r in rows:
+        assert r["loss_opt"] < r["loss_mu"], r
+    # an 80-step decoder uses z only a little (loss 0.137 -> 0.127), but the shape it draws follows z
+    assert np.mean([r["iou_opt"] for r in rows]) > np.mean([r["iou_mu"] for r in rows]) + 0.2, rows
+    assert all(p.requires_grad for p in model.parameters())  # the decoder is unfrozen again
+
+
 def test_shipped_checkpoint_has_a_small_eikonal_residual():
     """The trained decoder's d_c is a distance field near the boundary: |grad d_c| ~ 1."""
     if not checkpoints.exists("vae_tutorial"):
