@@ -89,17 +89,25 @@ def _pad(x_list) -> np.ndarray:
     return X
 
 
-def _eval_with_grad(field_fn, x_list, dtype):
-    """One batched forward pass at ragged point sets; returns per panel (values (n,2), grads (n,2,2))."""
+def _eval_with_grad(field_fn, x_list, dtype, channel_list):
+    """One batched forward and one backward pass at ragged point sets; per panel the values (n,2)
+    and the gradient (n,2) of output channel ``channel_list[i][k]`` (0: d_c, 1: d_p) at point k.
+
+    A field is pointwise (point k's output depends on point k's input only), so the gradient of
+    ``sum_k out[k, c_k]`` is every point's own gradient of its chosen channel: the projection needs
+    only grad d_c and the endpoint descent only grad d_p, so one backward pass serves both.
+    """
     import torch
 
     with torch.enable_grad():
         xt = torch.tensor(_pad(x_list), dtype=dtype, requires_grad=True)
         out = field_fn(xt)
-        gc, = torch.autograd.grad(out[..., 0].sum(), xt, retain_graph=True)
-        gp, = torch.autograd.grad(out[..., 1].sum(), xt)
-    out, gc, gp = (t.detach().double().numpy() for t in (out, gc, gp))
-    return [(out[i, : len(x)], gc[i, : len(x)], gp[i, : len(x)]) for i, x in enumerate(x_list)]
+        ch = torch.zeros(xt.shape[:2], dtype=torch.long)
+        for i, c in enumerate(channel_list):
+            ch[i, : len(c)] = torch.as_tensor(c, dtype=torch.long)
+        g, = torch.autograd.grad(out.gather(-1, ch.unsqueeze(-1)).sum(), xt)
+    out, g = (t.detach().double().numpy() for t in (out, g))
+    return [(out[i, : len(x)], g[i, : len(x)]) for i, x in enumerate(x_list)]
 
 
 def _eval(field_fn, x_list, dtype):
@@ -441,14 +449,16 @@ def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTI
         do_p, do_e = it < n_project, it < n_descent
         qs = [np.concatenate([s["verts"][s["proj"]] if do_p else np.zeros((0, 2)),
                               s["pts"] if do_e else np.zeros((0, 2))]) for s in state]
-        res = _eval_with_grad(field_fn, qs, dtype)
-        for s, (val, gc, gp) in zip(state, res):
+        chans = [np.r_[np.zeros(len(s["proj"]) if do_p else 0, int), np.ones(len(s["pts"]) if do_e else 0, int)]
+                 for s in state]
+        res = _eval_with_grad(field_fn, qs, dtype, chans)
+        for s, (val, g) in zip(state, res):
             m = len(s["proj"]) if do_p else 0
             if do_p:
-                s["verts"][s["proj"]] = _newton_step(s["verts"][s["proj"]], val[:m, 0], gc[:m])
+                s["verts"][s["proj"]] = _newton_step(s["verts"][s["proj"]], val[:m, 0], g[:m])
             if do_e:
                 s["dp"] = val[m:, 1]  # d_p before this last step: a conservative convergence test
-                s["pts"] = _descent_step(s["pts"], val[m:, 1], gp[m:])
+                s["pts"] = _descent_step(s["pts"], val[m:, 1], g[m:])
     for s in state:
         ok = s["dp"] < converge_tol
         s["converged"] = s["pts"][ok]
