@@ -123,9 +123,12 @@ def grid_values(field_fn, batch_size: int, resolution: int, dtype, eps: float, c
     """(d_c, d_p) at every grid vertex, (B, R*R, 2), evaluated coarse-to-fine.
 
     The field is first evaluated every ``coarse`` grid lines; a fine vertex is evaluated only where
-    the bilinear coarse values are within 1.5 coarse-cell diagonals of the zero level (or of
-    ``d_p < eps``); elsewhere the interpolated value is kept (its sign is certain for a
-    1-Lipschitz field). ``coarse=1`` evaluates every vertex.
+    the bilinear coarse values are within 0.75 coarse-cell diagonals of the zero level (or of
+    ``d_p < eps``); elsewhere the interpolated value is kept. For a 1-Lipschitz field the bilinear
+    value is off by at most ``sum_i w_i |x - c_i| <= half a diagonal`` (the worst point is the
+    cell centre), so its sign there is certain; 0.75 leaves 1.5x for learned fields whose gradient
+    norm exceeds 1 a little (on 64 validation panels of the 6,000-step decoder: the same loops and
+    endpoints as with 1.5 diagonals, about half the time). ``coarse=1`` evaluates every vertex.
     """
     V, _ = grid_mesh(resolution)
     r = int(resolution)
@@ -139,7 +142,7 @@ def grid_values(field_fn, batch_size: int, resolution: int, dtype, eps: float, c
     # bilinear weights of every fine line between its two coarse lines
     j = np.clip(np.searchsorted(ci, np.arange(r), side="right") - 1, 0, len(ci) - 2)
     w = (xs - xs[ci[j]]) / (xs[ci[j + 1]] - xs[ci[j]])
-    margin = 1.5 * np.sqrt(2) * (xs[ci[1]] - xs[ci[0]])
+    margin = 0.75 * np.sqrt(2) * (xs[ci[1]] - xs[ci[0]])
     out = np.empty((batch_size, r * r, 2))
     need = []
     for b in range(batch_size):
