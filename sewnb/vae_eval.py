@@ -19,9 +19,11 @@ from . import metrics as M
 
 # endpoint thresholds for *learned* fields (their d_p cone tips are rounded), chosen with
 # ``benchmarks/tune_vae_mesher.py --data .cache/garments_600_seed1 --n 64`` on 64 panels of the generated
-# validation split (never test, never real GCD) for the shipped 6,000-step checkpoint: edge-count accuracy
-# 0.484 (6 descent steps, converge_tol 0.05, ridge merge 0.01) vs 0.359 with the earlier (3, 0.04, none)
-MESH_DEFAULTS = dict(resolution=128, eps=0.06, converge_tol=0.05, cluster_eps=0.04, n_descent=6, ridge_tol=0.01)
+# validation split (never test, never real GCD) for the shipped 4,000-step checkpoint: edge-count accuracy
+# 0.531 (6 descent steps, converge_tol 0.03, eps 0.05, no ridge merge) vs 0.391 with the thresholds chosen
+# for the earlier checkpoint (converge_tol 0.05, ridge merge 0.01); a tighter convergence test wins for
+# this checkpoint and the ridge merge no longer helps (0.453-0.484 with it at converge_tol 0.03).
+MESH_DEFAULTS = dict(resolution=128, eps=0.05, converge_tol=0.03, cluster_eps=0.04, n_descent=6, ridge_tol=None)
 
 
 def encode(model, dataset, idx=None, batch_size: int = 64) -> torch.Tensor:

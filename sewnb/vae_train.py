@@ -35,8 +35,12 @@ from .models.vae import PanelVAE, VAEConfig, build_vae, kl_divergence
 
 # ----------------------------------------------------------------------------- presets
 _TUTORIAL = {
+    # n_freq 5 (top band 16 pi; was 6, 32 pi): 1,000 steps each, 64 val panels of the pre-fix data (the
+    # script that became benchmarks/compare_vae_configs.py): edge-count acc 0.36 vs 0.27, endpoint 2.3 vs
+    # 2.5 cm, IoU 0.868 vs 0.870, val loss 0.075 vs 0.078. With 32 pi the decoded d_c of panels the
+    # decoder cannot fit ripples around zero with a 1/16 period (comb-shaped zero levels).
     "model": VAEConfig(z_dim=32, enc_channels=(32, 64, 128), enc_k=16, enc_stride=4, enc_blocks=1,
-                       dec_hidden=128, dec_layers=4, n_freq=6, act="softplus").to_dict(),
+                       dec_hidden=128, dec_layers=4, n_freq=5, act="softplus").to_dict(),
     # lr 3e-3 (was 1e-3): after 300 steps val loss 0.126 vs 0.146, val IoU 0.69 vs 0.60 (64 val panels)
     "train": dict(steps=1000, batch_size=32, lr=3e-3, weight_decay=0.0, lr_schedule="cosine", warmup=50,
                   grad_clip=1.0, val_every=250, ckpt_every=250, log_every=25, seed=0),
@@ -59,9 +63,11 @@ PRESETS = {"tutorial": _TUTORIAL, "paper": _PAPER}
 
 # The shipped ``vae_tutorial`` checkpoint is a longer run of the tutorial preset (issue 4 allows up to
 # 2 h on the 2-core machine): ``python -m sewnb generate --n 600 --seed 1 --out DIR`` then
-# ``python -m sewnb train vae --preset tutorial --steps 6000 --data DIR --out vae_tutorial``.
+# ``python -m sewnb train vae --preset tutorial --steps 4000 --data DIR --out vae_tutorial``.
 # Its config is ``preset_config("tutorial", steps=SHIPPED_STEPS)``; its metrics.json has the wall time.
-SHIPPED_STEPS = 6000
+# 4,000 steps (the earlier 6,000-step checkpoint was trained on data generated before the generator's
+# skirt/neckline fixes, see ``data.fingerprint``): what fit the session's CPU beside other work.
+SHIPPED_STEPS = 4000
 
 
 def preset_config(name: str = "tutorial", steps: int | None = None) -> dict:
