@@ -141,7 +141,8 @@ def decoder_ceiling(model, dataset, idx, steps: int = 300, lr: float = 1e-2) -> 
     family, ``loss_mu``, ``loss_opt`` (best over the steps), ``iou_mu``, ``iou_opt``, edge counts.
     """
     model.eval()
-    for p in model.parameters():
+    frozen = [(p, p.requires_grad) for p in model.parameters()]
+    for p, _ in frozen:
         p.requires_grad_(False)
     rows = []
     try:
@@ -175,8 +176,8 @@ def decoder_ceiling(model, dataset, idx, steps: int = 300, lr: float = 1e-2) -> 
             row["edges_true"] = int(dataset.panels[int(i)].n_edges)
             rows.append(row)
     finally:
-        for p in model.parameters():
-            p.requires_grad_(True)
+        for p, flag in frozen:  # as the caller had them
+            p.requires_grad_(flag)
     return rows
 
 

@@ -192,7 +192,7 @@ def test_train_evaluate_reconstruct_commands(tmp_path, monkeypatch):
     assert updated["data_sha256"] == info.metrics["data_sha256"]
     # a folder regenerated with different garments since training is refused for rescoring
     spec = data / "g00" / "g00_specification.json"
-    spec.write_text(spec.read_text().replace("left_ftorso", "left_ftorso", 1) + " ")
+    spec.write_text(spec.read_text() + " ")
     assert main(["evaluate", "vae", "--data", str(data), "--checkpoint", "v", "--split", "test",
                  "--resolution", "48", "--update-metrics"]) == 2
     out = tmp_path / "rec"
@@ -235,6 +235,9 @@ def test_decoder_ceiling_finds_a_better_latent_than_a_broken_encoder():
     # an 80-step decoder uses z only a little (loss 0.137 -> 0.127), but the shape it draws follows z
     assert np.mean([r["iou_opt"] for r in rows]) > np.mean([r["iou_mu"] for r in rows]) + 0.2, rows
     assert all(p.requires_grad for p in model.parameters())  # the decoder is unfrozen again
+    model.decoder.out.weight.requires_grad_(False)  # a caller's own freezing survives the call
+    vae_eval.decoder_ceiling(model, ds, [0], steps=1)
+    assert not model.decoder.out.weight.requires_grad and model.decoder.out.bias.requires_grad
 
 
 def test_shipped_checkpoint_has_a_small_eikonal_residual():
