@@ -227,13 +227,33 @@ class QueryMix:
         return int(c[0]), int(c[1]), int(c[2])
 
 
-def boundary_points(boundary, n: int, rng=None) -> np.ndarray:
-    """n points uniform in arc length on the closed polyline (the encoder's input set)."""
+def boundary_points(boundary, n: int, rng=None, endpoints=None, per_edge: float = 0.0) -> np.ndarray:
+    """n points on the closed polyline (the encoder's input set), uniform in arc length.
+
+    With the panel's ``endpoints`` and ``per_edge = f > 0``, a fraction f of the points is split
+    equally among the edges (uniform in each edge's own arc length), the rest stays uniform. The
+    points are still positions only (Sec. 3.1), but their density now changes at every endpoint,
+    so the encoder can see an endpoint where the outline runs straight or smoothly through it
+    (collinear splits, tangent-continuous curves), which uniform samples hide. ``f = 0`` draws
+    exactly the uniform points of earlier versions.
+    """
     rng = np.random.default_rng(rng)
     a, b = _closed_segments(boundary)
     seg = np.linalg.norm(b - a, axis=1)
     cum = np.concatenate([[0.0], np.cumsum(seg)])
-    s = rng.uniform(0.0, cum[-1], n)
+    total = cum[-1]
+    ends = None if endpoints is None else np.asarray(endpoints, float).reshape(-1, 2)
+    k = int(round(n * per_edge)) if per_edge > 0 and ends is not None and len(ends) >= 2 else 0
+    s = rng.uniform(0.0, total, n - k)
+    if k:
+        # arc-length position of each endpoint (its nearest outline vertex), edges between them
+        at = np.sort(cum[np.argmin(((a[None] - ends[:, None]) ** 2).sum(-1), axis=1)])
+        length = np.diff(np.r_[at, at[0] + total])
+        K = len(at)
+        count = np.full(K, k // K)
+        count[rng.choice(K, k % K, replace=False)] += 1
+        e = np.repeat(np.arange(K), count)
+        s = np.concatenate([s, (at[e] + rng.uniform(0.0, 1.0, k) * length[e]) % total])
     i = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(a) - 1)
     t = ((s - cum[i]) / np.maximum(seg[i], 1e-300))[:, None]
     return a[i] + t * (b[i] - a[i])

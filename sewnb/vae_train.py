@@ -147,7 +147,7 @@ class PanelFieldDataset(torch.utils.data.Dataset):
     def _draw(self, i: int, epoch: int) -> dict:
         rng = np.random.default_rng([self.seed, epoch, i])
         o, ends, s = self.outlines[i], self.endpoints[i], self.sampling
-        boundary = fields.boundary_points(o.loop, s["n_boundary"], rng)
+        boundary = fields.boundary_points(o.loop, s["n_boundary"], rng, ends, s.get("per_edge", 0.0))
         # float32 (what the model sees) from the start, so the targets are exact for the stored queries
         q = fields.sample_queries(o.loop, ends, s["n_query"], self.mix, rng).astype(np.float32)
         qd = q.astype(np.float64)
@@ -162,8 +162,9 @@ class PanelFieldDataset(torch.utils.data.Dataset):
     def boundary_batch(self, idx, n: int | None = None, epoch: int = 0) -> torch.Tensor:
         """Encoder inputs (B, Nb, 2) of panels ``idx`` (deterministic: epoch 0 unless given)."""
         n = n or self.sampling["n_boundary"]
-        pts = [fields.boundary_points(self.outlines[i].loop, n, np.random.default_rng([self.seed, epoch, int(i)]))
-               for i in idx]
+        per_edge = self.sampling.get("per_edge", 0.0)
+        pts = [fields.boundary_points(self.outlines[i].loop, n, np.random.default_rng([self.seed, epoch, int(i)]),
+                                      self.endpoints[i], per_edge) for i in idx]
         return torch.as_tensor(np.stack(pts), dtype=torch.float32)
 
 

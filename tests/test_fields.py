@@ -89,6 +89,20 @@ def test_query_mix_places_points_where_asked():
         F.QueryMix(0, 0, 0).counts(10)
 
 
+def test_boundary_points_per_edge_marks_collinear_endpoints():
+    # a square whose bottom side is split into a 0.2 and a 1.8 edge: the split is invisible to
+    # uniform samples; with per_edge the short edge gets its share of the points
+    poly = np.array([[-1, -1], [-0.8, -1], [1, -1], [1, 1], [-1, 1]], float)
+    dense = np.concatenate([np.linspace(poly[i], poly[(i + 1) % 5], 50, endpoint=False) for i in range(5)])
+    on_short = lambda p: ((np.abs(p[:, 1] + 1) < 1e-9) & (p[:, 0] < -0.8)).sum()  # noqa: E731
+    u = F.boundary_points(dense, 1000, 0)
+    assert np.array_equal(u, F.boundary_points(dense, 1000, 0, poly, 0.0))  # f = 0: the old uniform draw
+    e = F.boundary_points(dense, 1000, 0, poly, 0.5)
+    assert e.shape == (1000, 2) and np.abs(F.sdf(e, dense)).max() < 1e-9
+    assert on_short(u) < 40  # ~ 0.2 / 8 of the points
+    assert 100 + 5 <= on_short(e) <= 100 + 45  # its 1/5 of the per-edge half, plus uniform ones
+
+
 def test_exact_field_is_differentiable_unit_gradient():
     panel = F.demo_panel()
     field = F.ExactField([panel, panel.copy()])
