@@ -40,6 +40,7 @@ class WrapConfig:
     chest_y: float = 115.0     # cm: above this the torso wrap radius does not shrink upwards
     lift: bool = True          # lift the garment so that bodice shoulder seams lie above the body
     shoulders: bool = True     # fold bodice tops over the shoulders (bend_shoulders)
+    ellipse: bool = True       # torso panels go around an ellipse fitted to the body's section (else a circle)
     blend: float = 6.0         # cm: pants blend from the leg wrap to the torso wrap over +-blend around the crotch
 
 
@@ -58,6 +59,8 @@ class BodySections:
         tor = np.abs(X) < torso_half_width
         self.zc = np.full(ny, np.nan)
         self.r = np.zeros(ny)
+        self.hw = np.zeros(ny)  # half-width (x) and half-depth (z) of the torso section
+        self.hd = np.zeros(ny)
         self.leg_x = np.full(ny, np.nan)
         self.leg_z = np.full(ny, np.nan)
         self.leg_r = np.zeros(ny)
@@ -67,6 +70,8 @@ class BodySections:
             if m.any():
                 self.zc[j] = Z[m].mean()
                 self.r[j] = np.sqrt(m.sum() * h * h / np.pi)
+                self.hw[j] = np.abs(X[m]).max() + 0.5 * h
+                self.hd[j] = 0.5 * (Z[m].max() - Z[m].min()) + 0.5 * h
             c = v[np.abs(xs) < 1.5 * h, j, :]
             centre[j] = c.any()
             ml = v[:, j, :] & (X > 0) & tor
@@ -183,12 +188,45 @@ def _girth(s, u, pid, side, bins):
     return np.interp(centres, centres[ok], W[ok])
 
 
-def _wrap(p, pid, normals, axis_fn, e, w, radius_fn, bins, slope=0.35, monotone_above=None):
+def _ellipse_perimeter(a, b):
+    """Ramanujan's approximation of the perimeter of an ellipse with half-axes a, b."""
+    return np.pi * (3 * (a + b) - np.sqrt((3 * a + b) * (a + 3 * b)))
+
+
+def _limit_slope(rb, inside, step, monotone=None):
+    """Raise ``rb`` so it changes by at most ``step`` per bin (within ``inside``), and, on the
+    bins ``monotone``, so it never shrinks upwards."""
+    rb = rb.copy()
+    if monotone is not None and len(monotone):
+        rb[monotone] = np.maximum.accumulate(rb[monotone])
+    for i in range(1, len(rb)):
+        rb[i] = max(rb[i], rb[i - 1] - step) if inside[i] and inside[i - 1] else rb[i]
+    for i in range(len(rb) - 2, -1, -1):
+        rb[i] = max(rb[i], rb[i + 1] - step) if inside[i] and inside[i + 1] else rb[i]
+    return rb
+
+
+def _ellipse_angles(u, A, B, n=129):
+    """Angle phi of the point at signed arc length ``u`` from phi = 0 on the ellipse
+    ``(A sin phi, B cos phi)`` (per point half-axes A, B), clipped to [-pi, pi]."""
+    phi = np.linspace(0.0, np.pi, n)
+    seg = np.hypot(A[:, None] * np.diff(np.sin(phi))[None], B[:, None] * np.diff(np.cos(phi))[None])
+    L = np.concatenate([np.zeros((len(u), 1)), np.cumsum(seg, 1)], 1)  # (N, n)
+    au = np.minimum(np.abs(u), L[:, -1])
+    k = np.clip((L < au[:, None]).sum(1) - 1, 0, n - 2)
+    r = np.arange(len(u))
+    t = (au - L[r, k]) / np.maximum(L[r, k + 1] - L[r, k], 1e-12)
+    return np.sign(u) * (phi[k] + t * (phi[1] - phi[0]))
+
+
+def _wrap(p, pid, normals, axis_fn, e, w, radius_fn, bins, slope=0.35, monotone_above=None, ellipse_fn=None):
     """Wrap points ``p`` (N, 3) of panels ``pid`` around the axis ``axis_fn(s)`` (direction e),
     lateral direction ``w``; returns the wrapped points. The radius profile only ever grows from
     ``max(W / 2 pi, radius_fn)``: its slope is limited to ``slope`` (abrupt radius changes
     would shear the cloth) and above ``monotone_above`` it does not shrink upwards (bodice
-    straps keep the angle of the chest below them)."""
+    straps keep the angle of the chest below them). With ``ellipse_fn(s) -> (A, B)`` the cloth
+    goes around an ellipse instead, ``A`` across (along ``w``) and ``B`` deep, both scaled up
+    where the girth W exceeds its perimeter; arc length across the axis is preserved."""
     a0 = axis_fn(np.zeros(1))[0]
     s = (p - a0) @ e
     a = axis_fn(s)
@@ -200,23 +238,24 @@ def _wrap(p, pid, normals, axis_fn, e, w, radius_fn, bins, slope=0.35, monotone_
     side[side == 0] = 1.0
     Wb = _girth(s, u, pid, side * np.sign(nrm @ normals[pid[0]] + 1e-9), bins)
     centres = 0.5 * (bins[1:] + bins[:-1])
-    rb = np.maximum(Wb / (2 * np.pi), radius_fn(centres))
     lo_s, hi_s = s.min() - bins[1] + bins[0], s.max() + bins[1] - bins[0]
     inside = (centres >= lo_s) & (centres <= hi_s)
-    if monotone_above is not None:
-        up = np.where(inside & (centres > monotone_above))[0]
-        if len(up):
-            rb[up] = np.maximum.accumulate(rb[up])
+    up = np.where(inside & (centres > monotone_above))[0] if monotone_above is not None else None
     step = slope * (bins[1] - bins[0])
-    for i in range(1, len(rb)):
-        rb[i] = max(rb[i], rb[i - 1] - step) if inside[i] and inside[i - 1] else rb[i]
-    for i in range(len(rb) - 2, -1, -1):
-        rb[i] = max(rb[i], rb[i + 1] - step) if inside[i] and inside[i + 1] else rb[i]
-    r = np.interp(s, centres, rb)
     nout = nrm * side[:, None]
     nout /= np.maximum(np.linalg.norm(nout, axis=1, keepdims=True), 1e-12)
     wl = w - (nout * w).sum(1, keepdims=True) * nout
     wl /= np.maximum(np.linalg.norm(wl, axis=1, keepdims=True), 1e-12)
+    if ellipse_fn is not None:
+        A0, B0 = ellipse_fn(centres)
+        f = np.maximum(1.0, Wb / np.maximum(_ellipse_perimeter(A0, B0), 1e-9))
+        Ab = _limit_slope(f * A0, inside, step, up)
+        Bb = _limit_slope(f * B0, inside, step, up)
+        A, B = np.interp(s, centres, Ab), np.interp(s, centres, Bb)
+        ph = _ellipse_angles(u, A, B)
+        return a + (B * np.cos(ph))[:, None] * nout + (A * np.sin(ph))[:, None] * wl
+    rb = _limit_slope(np.maximum(Wb / (2 * np.pi), radius_fn(centres)), inside, step, up)
+    r = np.interp(s, centres, rb)
     th = np.clip(u / r, -np.pi, np.pi)
     return a + r[:, None] * (np.cos(th)[:, None] * nout + np.sin(th)[:, None] * wl)
 
@@ -340,9 +379,13 @@ def prewrap(gm, body=None, grid=None, cfg: WrapConfig | None = None):
     def torso_r(s):
         return sec.at("r", s) + cfg.margin
 
+    def torso_ellipse(s):
+        return sec.at("hw", s) + cfg.margin, sec.at("hd", s) + cfg.margin
+
     tor = (part_v == "torso") | (part_v == "pants")
     if tor.any():
-        x[tor] = _wrap(gm.x0[tor], pov[tor], normals, torso_axis, ey, ex, torso_r, bins, monotone_above=cfg.chest_y)
+        x[tor] = _wrap(gm.x0[tor], pov[tor], normals, torso_axis, ey, ex, torso_r, bins, monotone_above=cfg.chest_y,
+                       ellipse_fn=torso_ellipse if cfg.ellipse else None)
     if cfg.shoulders or cfg.lift:
         bodice = [i for i, pt in enumerate(parts) if pt == "torso" and x[pov == i, 1].min() < 125.0
                   and x[pov == i, 1].max() > 125.0]

@@ -42,7 +42,7 @@ def seam_gaps(gm, x):
 def test_wrap_closes_side_seams_and_keeps_lengths(grid):
     gm = pm.garment_mesh(skirt_tube(), 2.0)
     assert P.panel_parts(gm) == ["torso", "torso"]
-    w = P.prewrap(gm, grid=grid, cfg=P.WrapConfig(lift=False, shoulders=False))
+    w = P.prewrap(gm, grid=grid, cfg=P.WrapConfig(lift=False, shoulders=False, ellipse=False))
     assert seam_gaps(gm, gm.x0).max() > 40
     assert seam_gaps(w, w.x0).max() < 2.0  # the two halves meet at the sides
     e = gm.edges()
@@ -54,6 +54,25 @@ def test_wrap_closes_side_seams_and_keeps_lengths(grid):
     r = np.hypot(w.x0[:, 0], w.x0[:, 2] - P.BodySections(grid).at("zc", w.x0[:, 1]))
     assert np.median(r) == pytest.approx(140 / (2 * np.pi), rel=0.08)
     assert (grid.query(w.x0, with_grad=False) > 0).mean() > 0.95
+
+
+def test_ellipse_wrap_follows_the_body_section(grid):
+    """The default wrap goes around an ellipse fitted to the torso section (wider than deep),
+    scaled to the girth: arc length kept, seams met, and the cloth starts outside the body."""
+    gm = pm.garment_mesh(skirt_tube(w=60.0), 2.0)  # girth 120 cm (looser than the hips + margin)
+    w = P.prewrap(gm, grid=grid, cfg=P.WrapConfig(lift=False, shoulders=False))
+    assert seam_gaps(w, w.x0).max() < 2.0
+    e = gm.edges()
+    ratio = np.linalg.norm(w.x0[e[:, 0]] - w.x0[e[:, 1]], axis=1) / np.linalg.norm(
+        gm.x0[e[:, 0]] - gm.x0[e[:, 1]], axis=1)
+    assert np.median(ratio) == pytest.approx(1.0, abs=0.01)
+    assert (grid.query(w.x0, with_grad=False) > 0).mean() > 0.99
+    mid = np.abs(w.x0[:, 1] - 80.0) < 1.5
+    zc = P.BodySections(grid).at("zc", w.x0[mid, 1])
+    assert np.abs(w.x0[mid, 0]).max() > np.abs(w.x0[mid, 2] - zc).max() + 3.0  # wider than deep
+    circle = P.prewrap(gm, grid=grid, cfg=P.WrapConfig(lift=False, shoulders=False, ellipse=False))
+    clearance = lambda g: grid.query(g.x0[mid], with_grad=False)  # noqa: E731
+    assert np.ptp(clearance(w)) < 0.6 * np.ptp(clearance(circle))  # an even gap around the body, not a circle's
 
 
 def test_sleeves_and_hoods_get_their_parts():
