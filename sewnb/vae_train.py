@@ -46,7 +46,10 @@ _TUTORIAL = {
                   grad_clip=1.0, val_every=250, ckpt_every=250, log_every=25, seed=0),
     "loss": dict(lambda_grad=0.1, lambda_kl=1e-5, udf_trunc=0.3, n_eik=256),
     # pool 8: epochs reuse the query sets of epoch e mod 8 (see PanelFieldDataset); n_boundary 128
-    # instead of 256 was 18 % faster per step but worse per step (val 0.148 vs 0.146 after 300)
+    # instead of 256 was 18 % faster per step but worse per step (val 0.148 vs 0.146 after 300).
+    # per_edge 0 (uniform boundary points): the shipped 4,000-step run repeated with per_edge 0.5 scored
+    # IoU 0.898, edge-count acc 0.352, endpoint 1.35 cm on 128 val panels (benchmarks/tune_vae_mesher.py
+    # --n 128) vs 0.899 / 0.398 / 1.49 cm for the shipped checkpoint: better endpoints, fewer exact counts
     "sampling": dict(n_boundary=256, n_query=1024, uniform=0.2, near_boundary=0.55, near_endpoint=0.25,
                      sigma_boundary=[0.01, 0.08], sigma_endpoint=0.03, max_segment=0.01, pool=8),
 }
