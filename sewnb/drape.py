@@ -5,12 +5,17 @@ Cloth model (cm, g, s), rest shape = the 2D panels (:class:`sewnb.panel_mesh.Gar
 * stretching, co-rotational / as-rigid-as-possible per triangle
   ``E_s = k_s sum_t A_t ||F_t - R_t||^2`` with ``F_t = Ds Dm^-1`` (3x2 deformation gradient of
   the 2D rest triangle) and ``R_t`` its polar rotation (Bouaziz et al. 2014);
-* bending ``E_b = k_b sum_i |(L x)_i|^2 / A_i`` with the cotangent Laplacian of the rest mesh;
+* bending ``E_b = k_b sum_i |(L x)_i - |(L X)_i| (L x)_i / |(L x)_i||^2 / A_i`` with the cotangent
+  Laplacian of the rest mesh (the projective-dynamics bending of Bouaziz et al. 2014): zero for the
+  flat rest panels, boundaries included (plain ``|L x|^2`` pulls every hem and neckline inwards);
 * seams: ``E_seam = k_seam sum_c |x_i - (1 - t) x_j - t x_k - g_c|^2`` where the target gap
   ``g_c`` shrinks to zero while the garment closes (GarmentCode-style sewing); stitched vertex
   pairs (t in {0, 1}) closer than ``weld_distance`` are welded into one simulated vertex at the
   start and again when the closing ends (GarmentCodeData welds too), so closed seams cannot
-  reopen; rest shapes stay per triangle, so each side keeps its own panel geometry;
+  reopen; rest shapes stay per triangle, so each side keeps its own panel geometry; seam rows
+  blocked by a shallow ridge of the body (a shoulder between the front and back strap) pass
+  through it while closing and are pushed out over it when closing ends
+  (:meth:`ClothSolver.shallow_seam_vertices`);
 * gravity, attachments (``lower_interface`` / ``strapless_top`` vertices held at their height
   by springs while the garment settles), body collision at a thickness ``eps`` against an SDF
   grid with Coulomb friction;
@@ -18,8 +23,8 @@ Cloth model (cm, g, s), rest shape = the 2D panels (:class:`sewnb.panel_mesh.Gar
   in the mesh (seams count as edges) are pushed apart (KD-tree pairs), before the body
   collision of every local/global iteration, so folds and layers do not pass through each other.
 
-Optionally (``prewrap``) the flat panels are first wrapped around the body
-(:mod:`sewnb.placement`); off by default: not yet better on the measured sets.
+By default (``prewrap``) the flat panels are first wrapped around the body
+(:mod:`sewnb.placement`), so side seams start nearly closed instead of crossing the arms.
 
 Solver: projective dynamics (Liu et al. 2013) with implicit Euler frames: per frame a few
 local (polar projections) / global (one prefactored sparse solve per axis) iterations, then
@@ -53,28 +58,23 @@ class DrapeConfig:
     resolution: float = 2.0    # cm, panel triangulation
     density: float = 0.02      # g / cm^2 (200 g/m^2)
     stretch: float = 5.0e4     # k_s, g / s^2 (softer than real cloth: PD converges in few iterations)
-    bend: float = 300.0        # k_b, g cm^2 / s^2
+    bend: float = 3.0e5        # k_b, g cm^2 / s^2: bending length sqrt(k_b / k_s) = 2.4 cm ~ the mesh size, so compressed cloth buckles in folds, not mesh-scale crumples that fold through themselves
     seam: float = 5.0e5        # k_seam per constraint, g / s^2
     attach: float = 2.0e4      # attachment spring, g / s^2
     gravity: float = 981.0     # cm / s^2
     dt: float = 1 / 30         # s per frame
     damping: float = 0.5       # fraction of velocity removed per frame (quasi-static settling)
     iterations: int = 5        # local/global iterations per frame
-    thickness: float = 0.4     # cm, collision offset eps
+    thickness: float = 1.5     # cm, collision offset eps: ~0.75 resolution, so the chords of (stretched) 2 cm edges stay outside a curved body
     friction: float = 0.5      # Coulomb coefficient
     close_speed: float = 1.5   # cm per frame, seam closing
     max_step: float = 2.0      # cm, displacement cap per frame
-    collide_while_closing: bool = True  # False: seam vertices pass through the body while closing, then push-out (measured worse)
     min_close_frames: int = 15
-    erode: float = 0.0         # cm: body shrunk by this while seams close, then grown back (8: measured worse on 8 GCD garments)
-    grow_frames: int = 30      # frames over which the eroded body grows back to full size
-    erode_from_y: float = 90.0     # cm: erosion ramps in over 10 cm above this height (upper torso) ...
-    erode_half_width: float = 20.0  # cm: ... and within this |x| (0.55 shoulder width; limbs keep their size)
+    ccd_margin: float = 0.25   # cm: only vertices farther than thickness + this from the body at a frame's start are rewound to where they crossed it
+    seam_pass_depth: float = 4.0  # cm: while closing, a seam row whose gap midpoint is at most this deep inside the body (a shoulder) passes through it (0: off)
     self_distance: float = 1.5  # cm: cloth-cloth repulsion between vertices > 2 rings apart (0: off)
-    collide_last_only: bool = False  # contact only after the last local/global iteration of a frame (with dt=1/120: fewer self-intersections, same DSR)
-    seam_slack: float = 0.0    # cm: >0 bounds the pull: a seam's target gap is at most this much below its current gap (1.5: same DSR on 20 generated, slower)
     weld_distance: float = 1.5  # cm: stitched pairs this close are welded (start, and when the seams have closed); 0: off
-    prewrap: bool = False      # wrap the flat panels around the body first (sewnb.placement; measured worse on real garments so far)
+    prewrap: bool = True       # wrap the flat panels around the body first (sewnb.placement)
     max_frames: int = 400
     static_move: float = 0.03  # cm per 1/30 s (GarmentCodeData: per frame), scaled by dt
     static_fraction: float = 0.015
@@ -101,6 +101,23 @@ def rest_terms(rest2d: torch.Tensor, faces: torch.Tensor):
         cross = (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]).abs()
         cot.append((a * b).sum(-1) / cross.clamp_min(1e-12))
     return B, area, torch.stack(cot, -1)
+
+
+def rest_laplacian_norm(gm, inv: np.ndarray | None = None) -> np.ndarray:
+    """|(L X)_i| of the flat rest panels at each (simulated) vertex: zero inside a panel, the
+    in-plane curvature vector's length at its boundary (hems, necklines, open seams). Vertices
+    welded across a seam (``inv`` groups of several garment vertices) count as inside."""
+    X = torch.as_tensor(gm.rest2d, dtype=torch.float64)
+    F = torch.as_tensor(gm.faces, dtype=torch.long)
+    _, _, cot = rest_terms(X, F)
+    ell = laplacian_apply(X, F, cot).norm(dim=-1).numpy()
+    if inv is None:
+        return ell
+    n = int(np.max(inv)) + 1 if len(inv) else 0
+    out = np.zeros(n)
+    np.add.at(out, inv, ell)
+    out[np.bincount(inv, minlength=n) > 1] = 0.0
+    return out
 
 
 def vertex_areas(area: torch.Tensor, faces: torch.Tensor, n: int) -> torch.Tensor:
@@ -204,6 +221,8 @@ class ClothSolver:
         L = sp.coo_matrix((np.concatenate(Lv), (np.concatenate(Lr), np.concatenate(Lc))), shape=(V, V)).tocsr()
         Av = np.maximum(self.mass / c.density, 1e-6)
         K = K + c.bend * (L.T @ sp.diags(1 / Av) @ L)
+        self.L, self._bend_w = L, c.bend / Av
+        self._ell = rest_laplacian_norm(gm, self.inv)
         # seams (rows whose vertices were all merged by the weld are dropped)
         seams, t = gm.seams, gm.seam_t
         if len(seams):
@@ -222,7 +241,6 @@ class ClothSolver:
         else:
             A = sp.csr_matrix((0, V))
         self.A = A
-        self.seam_vertices = np.unique(si) if S else np.zeros(0, np.int64)
         K = K + c.seam * (A.T @ A)
         self.att = np.zeros(V)
         np.maximum.at(self.att, self.inv, gm.attach.astype(float) * c.attach)
@@ -240,6 +258,18 @@ class ClothSolver:
     def unpool(self, x):
         return x[self.inv]
 
+    def _rhs_bend(self, x):
+        """Local step of the bending term (Bouaziz et al. 2014): the rest Laplacian's length in
+        the current Laplacian's direction, ``t_i = |(L X)_i| (L x)_i / |(L x)_i|``; returns
+        ``k_b L^T diag(1/A) t``. Zero inside the panels (flat rest), so only boundaries feel it:
+        a flat hem keeps its in-plane curvature instead of being pulled straight inwards."""
+        if not self._ell.any():
+            return 0.0
+        Lx = self.L @ x
+        n = np.linalg.norm(Lx, axis=1, keepdims=True)
+        t = self._ell[:, None] * Lx / np.maximum(n, 1e-12)
+        return self.L.T @ (self._bend_w[:, None] * t)
+
     def _rhs_stretch(self, x):
         """Local step: polar rotations R_t of F_t, and sum_t k_s A_t S_t^T B_t R_t^T."""
         B = self.B
@@ -249,30 +279,32 @@ class ClothSolver:
         contrib = self._wB[:, :, None, 0] * R[:, None, :, 0] + self._wB[:, :, None, 1] * R[:, None, :, 1]  # (T,3v,3k)
         return self._scatter @ contrib.reshape(-1, 3)
 
-    def _collide(self, x, x_start, d_start=None, friction=None, erode=0.0):
+    def _collide(self, x, x_start, d_start=None, friction=None):
         """Collision response: displacement capped at ``max_step`` per frame; a vertex that
-        crossed the surface during the frame goes back along its path to the crossing
-        (continuous collision, no tunnelling through thin limbs); vertices closer than eps
-        are projected out along the SDF normal, with Coulomb friction on the tangential
-        displacement of the frame. ``erode`` shrinks the body (collision against ``d + erode``)."""
+        came from farther than ``thickness + ccd_margin`` and crossed the surface during the
+        frame goes back along its path to the crossing (continuous collision, no tunnelling
+        through thin limbs); vertices closer than eps are projected out along the SDF normal,
+        with Coulomb friction on the tangential displacement of the frame. Vertices resting at
+        the offset are only projected, so they can slide: rewinding them too (``ccd_margin =
+        0``) sent a resting vertex pulled into the body back to where it started, every frame,
+        pinning it while its neighbours moved on (edges stretched to 8x their rest length)."""
         c = self.cfg
         mu = c.friction if friction is None else friction
-        eps = c.thickness - np.broadcast_to(np.asarray(erode, float), (len(x),))
-        erode = c.thickness - eps
+        eps = c.thickness
         step = x - x_start
         ln = np.linalg.norm(step, axis=1, keepdims=True)
         x = x_start + step * np.minimum(1.0, c.max_step / np.maximum(ln, 1e-12))
         d, n = self.grid.query(x)
         hit = d < eps
         if d_start is not None:
-            cross = hit & (d_start >= eps) & (d < -erode)
+            cross = hit & (d_start >= eps + c.ccd_margin) & (d < 0.0)
             if cross.any():
-                t = np.clip((d_start[cross] - eps[cross]) / np.maximum(d_start[cross] - d[cross], 1e-9), 0, 1)
+                t = np.clip((d_start[cross] - eps) / np.maximum(d_start[cross] - d[cross], 1e-9), 0, 1)
                 x[cross] = x_start[cross] + t[:, None] * (x[cross] - x_start[cross])
                 d[cross], n[cross] = self.grid.query(x[cross])
         if hit.any():
             nh = n[hit] / np.maximum(np.linalg.norm(n[hit], axis=1, keepdims=True), 1e-9)
-            pen = np.maximum(eps[hit] - d[hit], 0.0)
+            pen = np.maximum(eps - d[hit], 0.0)
             xh = x[hit] + pen[:, None] * nh
             dx = xh - x_start[hit]
             tang = dx - (dx * nh).sum(1, keepdims=True) * nh
@@ -317,16 +349,21 @@ class ClothSolver:
         cnt = np.bincount(pairs.reshape(-1), minlength=len(x))[:, None]
         return x + dx / np.maximum(cnt, 1)
 
-    def erosion(self, x, r: float) -> np.ndarray | float:
-        """Per-vertex erosion depth: ``r`` on the upper torso (where shoulder seams must cross
-        the body to close), tapering to 0 over 10 cm below ``erode_from_y`` and 4 cm inside
-        ``erode_half_width``; limbs and legs are never eroded (they would vanish)."""
-        if r <= 0:
-            return 0.0
-        c = self.cfg
-        wy = np.clip((x[:, 1] - c.erode_from_y) / 10.0, 0.0, 1.0)
-        wx = np.clip((c.erode_half_width - np.abs(x[:, 0])) / 4.0, 0.0, 1.0)
-        return r * wy * wx
+    def shallow_seam_vertices(self, x) -> np.ndarray:
+        """Vertices of the seam rows blocked by a shallow ridge of the body: the midpoint of the
+        row's gap is closer than ``thickness`` to the body but at most ``seam_pass_depth``
+        inside it (the two sides of a shoulder seam on either side of the shoulder, where a
+        straight pull presses both into the body instead of over it). While the seams close
+        these vertices pass through the body; the closed seam is pushed out when closing ends,
+        along the SDF gradient at a shallow point, i.e. over the ridge."""
+        if not len(self.seams) or self.cfg.seam_pass_depth <= 0:
+            return np.zeros(0, np.int64)
+        i, j, k = self.seams.T
+        t = self.seam_t
+        m = 0.5 * (x[i] + (1 - t)[:, None] * x[j] + t[:, None] * x[k])
+        dm = self.grid.query(m, with_grad=False)
+        rows = (dm < self.cfg.thickness) & (dm > -self.cfg.seam_pass_depth)
+        return np.unique(np.concatenate([i[rows], j[rows & (t < 1)], k[rows & (t > 0)]]))
 
     def push_out(self, x):
         """Move vertices that start inside the body (or closer than eps) out along the normal."""
@@ -360,7 +397,6 @@ class ClothSolver:
         v = np.zeros_like(x)
         gap0 = S.A @ x
         close = max(c.min_close_frames, int(np.ceil(np.linalg.norm(gap0, axis=1).max(initial=0) / c.close_speed)))
-        grow = max(1, c.grow_frames) if c.erode > 0 else 0
         y_att = x[:, 1].copy()
         mh = (S.mass / c.dt**2)[:, None]
         hist, static_run, static = [], 0, False
@@ -377,42 +413,29 @@ class ClothSolver:
                     gap0 = np.zeros((S.A.shape[0], 3))
                     mh = (S.mass / c.dt**2)[:, None]
             s = max(0.0, 1.0 - (frame + 1) / close)
-            r = c.erode * float(np.clip(1.0 - (frame + 1 - close) / max(grow, 1), 0.0, 1.0))
-            g = c.gravity * float(np.clip((frame - close - grow) / 10.0 + 1.0, 0.0, 1.0))
+            g = c.gravity * float(np.clip((frame - close) / 10.0 + 1.0, 0.0, 1.0))
             y = x + c.dt * v
             y[:, 1] -= c.dt**2 * g
             closing = frame < close
-            if frame == close and not c.collide_while_closing:
-                x = S.push_out(x)  # seams closed through the body: back to the nearest surface
+            if frame == close and c.seam_pass_depth > 0:
+                x = S.push_out(x)  # seams closed through a shoulder: back out, over it
             # seam gaps shrink linearly to zero; no gravity and no friction while closing
             target = gap0 * s
-            if c.seam_slack > 0 and len(target):
-                # bounded pull: the target gap is never more than seam_slack closer than the
-                # current gap, so a seam blocked by the body cannot crush the cloth around it
-                now = S.A @ x
-                ln = np.linalg.norm(now, axis=1, keepdims=True)
-                lo = np.maximum(ln - c.seam_slack, 0.0) / np.maximum(ln, 1e-12)
-                tn = np.linalg.norm(target, axis=1, keepdims=True)
-                target = np.where(tn >= ln - c.seam_slack, target, now * lo)
             rhs_fixed = mh * y + c.seam * (S.A.T @ target)
             solve, mu = S.solve, (0.0 if closing else c.friction)
             d_start = S.grid.query(x, with_grad=False)
+            free = S.shallow_seam_vertices(x) if closing else np.zeros(0, np.int64)
             xn = y.copy()
-            for it in range(c.iterations):
+            for _ in range(c.iterations):
                 att = xn.copy()
                 att[:, 1] = y_att
-                rhs = rhs_fixed + S._rhs_stretch(xn) + S.att[:, None] * att
+                rhs = rhs_fixed + S._rhs_stretch(xn) + S._rhs_bend(xn) + S.att[:, None] * att
                 xn = solve(rhs)
-                if c.collide_last_only and it < c.iterations - 1:
-                    continue
-                if c.collide_while_closing or not closing:
-                    if c.self_distance > 0:
-                        xn = S.self_repel(xn)
-                    xn, hit = S._collide(xn, x, d_start, mu, S.erosion(x, r))
-                else:  # only the seam vertices may pass through the body while closing
-                    keep = xn[S.seam_vertices].copy()
-                    xn, hit = S._collide(xn, x, d_start, mu, S.erosion(x, r))
-                    xn[S.seam_vertices] = keep
+                if c.self_distance > 0:
+                    xn = S.self_repel(xn)
+                keep = xn[free]
+                xn, hit = S._collide(xn, x, d_start, mu)
+                xn[free] = keep  # blocked by a shoulder: they pass through it
             if not np.isfinite(xn).all() or np.abs(xn).max() > 1e4:
                 bar.close()
                 return DrapeResult(S.unpool(x), frames, False, True, time.time() - t0, float("nan"), 1.0, hist,
@@ -538,7 +561,9 @@ class EnergyModel:
         e_s = c.stretch * (area * (C[:, 0, 0] + C[:, 1, 1] - 2 * s + 2)).sum()
         Av = vertex_areas(area, self.faces, self.n)
         Lx = laplacian_apply(x, self.faces, cot)
-        e_b = c.bend * ((Lx**2).sum(-1) / Av.clamp_min(1e-9)).sum()
+        Ln = ((Lx**2).sum(-1) + 1e-18).sqrt()
+        ell = ((laplacian_apply(rest2d, self.faces, cot) ** 2).sum(-1) + 1e-18).sqrt()  # |L X|, 0 inside
+        e_b = c.bend * ((Ln - ell) ** 2 / Av.clamp_min(1e-9)).sum()  # |Lx - |LX| Lx/|Lx||^2
         i, j, k = self.seams.T
         t = self.seam_t[:, None]
         e_seam = c.seam * ((x[i] - (1 - t) * x[j] - t * x[k]) ** 2).sum()

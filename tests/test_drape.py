@@ -217,3 +217,46 @@ def test_self_repulsion_separates_layers_and_spares_mesh_neighbours():
     assert np.array_equal(D.ClothSolver(one, FAR, D.DrapeConfig(self_distance=1.5)).self_repel(y), y)
     r = D.ClothSolver(gm, FAR, D.DrapeConfig(gravity=0.0, max_frames=30)).run()
     assert r.x[top, 1].min() - r.x[~top, 1].max() > 1.0  # the solver keeps them apart too
+
+
+
+def baked_grid(fn, lo=(-30.0, 80.0, -30.0), hi=(30.0, 150.0, 30.0), h=1.0):
+    """An SDFGrid of ``fn(points) -> distances`` on the box [lo, hi]."""
+    lo, hi = np.array(lo), np.array(hi)
+    n = np.round((hi - lo) / h).astype(int) + 1
+    axes = [lo[i] + h * np.arange(n[i]) for i in range(3)]
+    pts = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+    return B.SDFGrid(fn(pts).reshape(tuple(n)), lo, h)
+
+
+def test_resting_vertices_slide_instead_of_sticking():
+    """A vertex resting at the contact offset and pulled into the body slides along it when
+    ``ccd_margin`` > 0; the crossing rewind (meant for vertices arriving from afar, so they
+    cannot tunnel through a limb) used to send it back to where it started, pinning it."""
+    gm = hanging_square()
+    grid = baked_grid(lambda p: p[:, 1] - 100.0)  # the half-space y < 100
+    eps = D.DrapeConfig().thickness
+    start = np.array([[0.0, 100.0 + eps, 0.0]])
+    moved = np.array([[1.0, 99.9, 0.0]])  # 1 cm along the surface and 0.5 cm into the body
+    for margin, x_end in ((0.0, 0.0), (0.25, 1.0)):
+        sol = D.ClothSolver(gm, grid, D.DrapeConfig(ccd_margin=margin))
+        x, _ = sol._collide(moved.copy(), start, grid.query(start, with_grad=False), 0.0)
+        assert x[0, 1] == pytest.approx(100.0 + eps, abs=1e-6) and x[0, 0] == pytest.approx(x_end, abs=1e-6)
+    far = np.array([[0.0, 101.9, 0.0]])  # arriving from 1.5 cm outside the offset: stopped where it crossed
+    sol = D.ClothSolver(gm, grid, D.DrapeConfig(ccd_margin=0.25))
+    x, _ = sol._collide(np.array([[1.0, 98.0, 0.0]]), far, grid.query(far, with_grad=False), 0.0)
+    assert x[0, 1] == pytest.approx(100.0 + eps, abs=1e-6) and 0.0 < x[0, 0] < 0.5
+
+
+def test_seams_blocked_by_a_shallow_ridge_pass_through_it():
+    """``seam_pass_depth``: seam rows whose gap midpoint is inside a body ridge shallower than it
+    pass through while closing; deeper bodies (a torso between front and back) still block."""
+    a = rect("front", 20, 30, T=(-10, 100, 10))
+    b = rect("back", 20, 30, T=(10, 100, -10), R=(0, 180, 0))
+    pat = Pattern("tube", {"front": a, "back": b},
+                  [Stitch(("front", 1), ("back", 3)), Stitch(("front", 3), ("back", 1))])
+    gm = pm.garment_mesh(pat, 2.0)
+    for half, passes in ((2.0, True), (8.0, False)):
+        grid = baked_grid(lambda p, half=half: np.abs(p[:, 2]) - half)  # a slab |z| < half between the panels
+        ids = D.ClothSolver(gm, grid, D.DrapeConfig(seam_pass_depth=4.0)).shallow_seam_vertices(gm.x0)
+        assert np.array_equal(ids, np.unique(gm.seams)) if passes else len(ids) == 0
