@@ -219,7 +219,6 @@ def test_self_repulsion_separates_layers_and_spares_mesh_neighbours():
     assert r.x[top, 1].min() - r.x[~top, 1].max() > 1.0  # the solver keeps them apart too
 
 
-
 def baked_grid(fn, lo=(-30.0, 80.0, -30.0), hi=(30.0, 150.0, 30.0), h=1.0):
     """An SDFGrid of ``fn(points) -> distances`` on the box [lo, hi]."""
     lo, hi = np.array(lo), np.array(hi)
@@ -237,12 +236,12 @@ def test_resting_vertices_slide_instead_of_sticking():
     grid = baked_grid(lambda p: p[:, 1] - 100.0)  # the half-space y < 100
     eps = D.DrapeConfig().thickness
     start = np.array([[0.0, 100.0 + eps, 0.0]])
-    moved = np.array([[1.0, 99.9, 0.0]])  # 1 cm along the surface and 0.5 cm into the body
+    moved = np.array([[1.0, 99.9, 0.0]])  # 1 cm along the surface, ending 0.1 cm inside the body
     for margin, x_end in ((0.0, 0.0), (0.25, 1.0)):
         sol = D.ClothSolver(gm, grid, D.DrapeConfig(ccd_margin=margin))
         x, _ = sol._collide(moved.copy(), start, grid.query(start, with_grad=False), 0.0)
         assert x[0, 1] == pytest.approx(100.0 + eps, abs=1e-6) and x[0, 0] == pytest.approx(x_end, abs=1e-6)
-    far = np.array([[0.0, 101.9, 0.0]])  # arriving from 1.5 cm outside the offset: stopped where it crossed
+    far = np.array([[0.0, 101.9, 0.0]])  # from 0.4 cm outside the offset (> ccd_margin): stopped where it crossed
     sol = D.ClothSolver(gm, grid, D.DrapeConfig(ccd_margin=0.25))
     x, _ = sol._collide(np.array([[1.0, 98.0, 0.0]]), far, grid.query(far, with_grad=False), 0.0)
     assert x[0, 1] == pytest.approx(100.0 + eps, abs=1e-6) and 0.0 < x[0, 0] < 0.5
