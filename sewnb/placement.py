@@ -16,7 +16,10 @@ closed and never have to cross the body:
   panel's right edge meets a back panel's right edge;
 * ``r(s) = max(W(s) / 2 pi, R_body(s) + margin)``: ``W(s)`` is the summed panel width of the
   group at that height (the garment's girth there), ``R_body`` the radius of a disc with the
-  area of the body's cross-section (torso: sections of the SDF grid, arms: the round cones).
+  area of the body's cross-section (arms: the round cones; legs: sections of the SDF grid);
+* the torso instead uses an ellipse, half-axes the section's half-width and half-depth plus
+  ``margin``, scaled up until its perimeter is the girth (``WrapConfig.ellipse``; a torso is
+  wider than deep, so the circle of its area cut into the body at the sides).
 
 Torso and leg axes come from cross-sections of the body's SDF grid (centre of the inside
 cells); arm axes from the parametric body's shoulder-wrist chain (``FIT_MEAN_ALL`` for a mesh
