@@ -209,17 +209,19 @@ def _limit_slope(rb, inside, step, monotone=None):
     return rb
 
 
-def _ellipse_angles(u, A, B, n=129):
-    """Angle phi of the point at signed arc length ``u`` from phi = 0 on the ellipse
-    ``(A sin phi, B cos phi)`` (per point half-axes A, B), clipped to [-pi, pi]."""
-    phi = np.linspace(0.0, np.pi, n)
-    seg = np.hypot(A[:, None] * np.diff(np.sin(phi))[None], B[:, None] * np.diff(np.cos(phi))[None])
-    L = np.concatenate([np.zeros((len(u), 1)), np.cumsum(seg, 1)], 1)  # (N, n)
-    au = np.minimum(np.abs(u), L[:, -1])
-    k = np.clip((L < au[:, None]).sum(1) - 1, 0, n - 2)
-    r = np.arange(len(u))
-    t = (au - L[r, k]) / np.maximum(L[r, k + 1] - L[r, k], 1e-12)
-    return np.sign(u) * (phi[k] + t * (phi[1] - phi[0]))
+def _ellipse_arc_angle(t, a, b, phi_max, n=129):
+    """Per point: the angle phi in [0, phi_max] at arc length ``t >= 0`` from phi = 0 along the
+    ellipse ``(a cos phi, b sin phi)`` (half-axes per point, or ``b`` a scalar), clamped at
+    phi_max; and the arc length up to phi_max. (N,) arrays."""
+    phi = np.linspace(0.0, phi_max, n)
+    b = np.broadcast_to(b, np.shape(t))
+    seg = np.hypot(a[:, None] * np.diff(np.cos(phi))[None], b[:, None] * np.diff(np.sin(phi))[None])
+    L = np.concatenate([np.zeros((len(t), 1)), np.cumsum(seg, 1)], 1)  # (N, n)
+    tt = np.clip(t, 0.0, L[:, -1])
+    k = np.clip((L < tt[:, None]).sum(1) - 1, 0, n - 2)
+    r = np.arange(len(t))
+    frac = (tt - L[r, k]) / np.maximum(L[r, k + 1] - L[r, k], 1e-12)
+    return phi[k] + frac * (phi[1] - phi[0]), L[:, -1]
 
 
 def _wrap(p, pid, normals, axis_fn, e, w, radius_fn, bins, slope=0.35, monotone_above=None, ellipse_fn=None):
@@ -255,7 +257,7 @@ def _wrap(p, pid, normals, axis_fn, e, w, radius_fn, bins, slope=0.35, monotone_
         Ab = _limit_slope(f * A0, inside, step, up)
         Bb = _limit_slope(f * B0, inside, step, up)
         A, B = np.interp(s, centres, Ab), np.interp(s, centres, Bb)
-        ph = _ellipse_angles(u, A, B)
+        ph = np.sign(u) * _ellipse_arc_angle(np.abs(u), B, A, np.pi)[0]  # phi = 0 on nout
         return a + (B * np.cos(ph))[:, None] * nout + (A * np.sin(ph))[:, None] * wl
     rb = _limit_slope(np.maximum(Wb / (2 * np.pi), radius_fn(centres)), inside, step, up)
     r = np.interp(s, centres, rb)
@@ -345,14 +347,9 @@ def bend_shoulders(x, pov, idx_panels, grid, sec, margin=1.5, col=1.5, min_top=1
         pa = p[above]
         zcb = sec.at("zc", np.array([y_b]))[0]
         av = np.maximum(np.abs(pa[:, 2] - zcb), 1e-3)
-        phi = np.linspace(0, np.pi / 2, 65)
-        ex = av[:, None] * np.cos(phi)
-        ey = bb * np.sin(phi)[None, :]
-        L = np.concatenate([np.zeros((len(pa), 1)),
-                            np.cumsum(np.hypot(np.diff(ex, axis=1), np.diff(ey, axis=1)), 1)], 1)
         t = pa[:, 1] - y_b
-        ph = np.array([np.interp(tt, LL, phi) for tt, LL in zip(t, L)])
-        over = np.clip(t - L[:, -1], 0.0, 1.0)  # past the centre plane: at most 1 cm further
+        ph, arc = _ellipse_arc_angle(t, av, bb, np.pi / 2, 65)
+        over = np.clip(t - arc, 0.0, 1.0)  # past the centre plane: at most 1 cm further
         pa[:, 1] = y_b + bb * np.sin(ph)
         pa[:, 2] = zcb + sign * (av * np.cos(ph) - over)
         p[above] = pa
