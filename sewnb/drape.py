@@ -287,7 +287,7 @@ class ClothSolver:
         with Coulomb friction on the tangential displacement of the frame. Vertices resting at
         the offset are only projected, so they can slide: rewinding them too (``ccd_margin =
         0``) sent a resting vertex pulled into the body back to where it started, every frame,
-        pinning it while its neighbours moved on (edges stretched to 8x their rest length)."""
+        pinning it while its neighbours moved on (edges stretched to several times their length)."""
         c = self.cfg
         mu = c.friction if friction is None else friction
         eps = c.thickness
