@@ -47,6 +47,11 @@ MEAN_ALL = {
 
 N_LEVELS = 12
 
+# Outward rotation (degrees) of each leg about its hip joint that best matches GarmentCode's
+# legs-apart body ``mean_all_apart.obj``: the argmin over 0.5-degree steps of the mean |SDF| of
+# the OBJ's leg surface (``fit_leg_spread``; the numbers are printed by benchmarks/bench_drape.py).
+APART_LEG_SPREAD = 4.5
+
 # Primitives of mean_all fitted by ``fit_to_mesh`` (see that function; cm). Regenerate with
 # ``python -c "import sewnb.body as b; b.print_fit()"`` when shared/data is present.
 FIT_MEAN_ALL = {
@@ -191,7 +196,8 @@ class Body:
 
     kind = "parametric"
 
-    def __init__(self, measurements: dict | None = None, params: dict | None = None, blend: float = 1.0):
+    def __init__(self, measurements: dict | None = None, params: dict | None = None, blend: float = 1.0,
+                 leg_spread: float = 0.0):
         m = dict(MEAN_ALL)
         unknown = set(measurements or {}) - set(MEAN_ALL) - {"_" + k for k in MEAN_ALL}
         if unknown:
@@ -201,9 +207,17 @@ class Body:
                 m[k] = v
         self.measurements = m
         self.blend = blend
+        self.leg_spread = float(leg_spread)
         self.base = {k: torch.as_tensor(v, dtype=torch.float32) for k, v in (params or FIT_MEAN_ALL).items()}
-        self.name = "mean_all" if measurements is None else "custom"
+        self.name = ("mean_all" if measurements is None else "custom") + ("_apart" if leg_spread else "")
         self._prims = self._morph()
+
+    def apart(self, spread: float | None = None) -> "Body":
+        """The same body with the legs apart (``APART_LEG_SPREAD`` degrees each, the pose of
+        GarmentCode's ``mean_all_apart.obj``, on which GarmentCodeData drapes pants)."""
+        spread = APART_LEG_SPREAD if spread is None else spread
+        meas = None if self.name.startswith("mean_all") else self.measurements
+        return Body(meas, {k: v.detach() for k, v in self.base.items()}, self.blend, leg_spread=spread)
 
     # ---- measurement-driven morph of the fitted mean_all primitives
     def _morph(self) -> dict:
@@ -242,6 +256,13 @@ class Body:
         hip_r = m["hips"] / m0["hips"]
         P["leg"] = torch.cat([P["leg"][:, :1] * hip_r, P["leg"][:, 1:]], -1)
         P["leg_r"] = P["leg_r"] * torch.stack([m["leg_circ"] / m0["leg_circ"]] * 2 + [torch.ones(())] * 2)
+        if self.leg_spread:  # legs apart: each chain rotated outwards about its hip joint (frontal plane)
+            a = math.radians(self.leg_spread)
+            hip = P["leg"][0]
+            rel = P["leg"] - hip
+            rx = math.cos(a) * rel[:, 0] - math.sin(a) * rel[:, 1]
+            ry = math.sin(a) * rel[:, 0] + math.cos(a) * rel[:, 1]
+            P["leg"] = hip + torch.stack([rx, ry, rel[:, 2]], -1)
         # arms: shoulder joint at the shoulder width, chain scaled by arm length and rotated
         # about the shoulder (in the frontal plane) by the change of the A-pose angle
         arm = P["arm"]
@@ -299,7 +320,8 @@ class Body:
 
     def key(self) -> str:
         vals = [float(_t(self.measurements[k])) for k in sorted(MEAN_ALL)]
-        h = hashlib.sha1(np.array(vals + [self.blend], np.float64).tobytes())
+        extra = [self.leg_spread] if self.leg_spread else []  # keeps the keys of straight bodies
+        h = hashlib.sha1(np.array(vals + [self.blend] + extra, np.float64).tobytes())
         h.update(_flat_from_params({k: v.detach() for k, v in self.base.items()}).numpy().tobytes())
         return "param_" + h.hexdigest()[:16]
 
@@ -327,10 +349,12 @@ class Body:
 class SDFGrid:
     """Signed distance sampled on a regular grid; trilinear queries (numpy or torch)."""
 
-    def __init__(self, values: np.ndarray, origin, spacing: float):
+    def __init__(self, values: np.ndarray, origin, spacing: float, key: str | None = None):
         self.values = np.ascontiguousarray(values, dtype=np.float32)  # (nx, ny, nz)
         self.origin = np.asarray(origin, np.float64)
         self.spacing = float(spacing)
+        self.key = key  # the cache key it was baked under (None: not cached)
+        self.closed_r = 0.0  # > 0: the values are a closing by this radius (closed())
         self._torch = None
 
     @property
@@ -345,16 +369,62 @@ class SDFGrid:
         path = Path(cache_dir()) / "sdf" / f"{key}_h{spacing:g}.npz"
         if cache and path.exists():
             z = np.load(path)
-            return cls(z["values"], z["origin"], float(z["spacing"]))
+            return cls(z["values"], z["origin"], float(z["spacing"]), key)
         lo, hi = bounds
         n = np.ceil((hi - lo) / spacing).astype(int) + 1
         axes = [lo[i] + spacing * np.arange(n[i]) for i in range(3)]
         pts = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
         vals = fn(pts).reshape(tuple(n))
-        g = cls(vals, lo, spacing)
+        g = cls(vals, lo, spacing, key)
         if cache:
             with atomic_open(path, "wb") as f:
                 np.savez(f, values=g.values, origin=g.origin, spacing=g.spacing)
+        return g
+
+    def closed(self, r: float, band: float = 4.0) -> "SDFGrid":
+        """The SDF of the body closed by a ball of radius ``r`` (dilated by r, then eroded by
+        r): slits and notches narrower than ``2 r`` are filled (between the thighs, the
+        crotch, the armpits), convex parts are unchanged. With ``e(x)`` the distance to the
+        outside of the dilation ``{d >= r}``, the closed body's SDF is ``d`` where ``d >= r``
+        and ``r - e`` (a lower bound of the distance to it) elsewhere; ``e`` is the distance
+        to the tangent plane of the nearest of dense samples of the ``d = r`` level set (exact
+        for planes; KD-tree), for grid points above
+        ``-band`` (deeper ones keep ``d``). The result never exceeds ``d``, so a point
+        outside the closed body is outside the body. Cached next to the grid."""
+        if r <= 0 or self.closed_r >= r:
+            return self
+        from .config import cache_dir
+        from .io_utils import atomic_open
+
+        path = Path(cache_dir()) / "sdf" / f"{self.key}_h{self.spacing:g}_closed{r:g}.npz" if self.key else None
+        if path is not None and path.exists():
+            g = SDFGrid(np.load(path)["values"], self.origin, self.spacing, f"{self.key}_closed{r:g}")
+            g.closed_r = r
+            return g
+        import trimesh
+
+        from .spatial import kdtree
+
+        V = self.values.astype(np.float64)
+        sel = (V < r) & (V > -band)
+        v, f = surface_nets(self.values - r, self.origin, self.spacing)
+        if not sel.any() or not len(f):
+            return self
+        mesh = trimesh.Trimesh(v, f, process=False)
+        n = int(np.ceil(mesh.area / (0.25 * self.spacing) ** 2))
+        pts, fid = trimesh.sample.sample_surface(mesh, n, seed=np.random.default_rng(0))
+        idx = np.argwhere(sel)
+        x = self.origin + self.spacing * idx
+        e, j = kdtree(pts).query(x)
+        along = np.abs(((x - pts[j]) * mesh.face_normals[fid[j]]).sum(1))  # to the sample's tangent plane
+        e = np.where(along > 0.9 * e, along, e)
+        out = V.copy()
+        out[sel] = np.minimum(V[sel], r - e)
+        g = SDFGrid(out, self.origin, self.spacing, f"{self.key}_closed{r:g}" if self.key else None)
+        g.closed_r = r
+        if path is not None:
+            with atomic_open(path, "wb") as fh:
+                np.savez(fh, values=g.values)
         return g
 
     def query(self, p: np.ndarray, with_grad: bool = True):
@@ -582,9 +652,18 @@ def compare_to_mesh(body: Body, mesh, n: int = 20_000) -> dict:
     display mesh (trimesh closest point)."""
     pts, _ = surface_samples(mesh, n, seed=1)
     d = np.abs(body.sdf_numpy(pts))
-    t = torso_mask(pts, {k: float(_t(v)) for k, v in body.measurements.items()})
-    return {"sdf_mean_all": float(d.mean()), "sdf_mean_torso": float(d[t].mean()),
+    m = {k: float(_t(v)) for k, v in body.measurements.items()}
+    t = torso_mask(pts, m)
+    legs = pts[:, 1] < float(key_levels(m)["hip"]) - 5.0
+    return {"sdf_mean_all": float(d.mean()), "sdf_mean_torso": float(d[t].mean()), "sdf_mean_legs": float(d[legs].mean()),
             "sdf_p95_all": float(np.percentile(d, 95)), "sdf_p95_torso": float(np.percentile(d[t], 95))}
+
+
+def fit_leg_spread(mesh, body: Body | None = None, angles=np.arange(0.0, 10.01, 0.5), n: int = 20_000):
+    """(best angle, {angle: mean |SDF| of the mesh's leg surface}) over ``angles`` (degrees)."""
+    body = body or Body()
+    err = {float(a): compare_to_mesh(body.apart(float(a)), mesh, n)["sdf_mean_legs"] for a in angles}
+    return min(err, key=err.get), err
 
 
 def initial_params_from_mesh(mesh) -> dict:

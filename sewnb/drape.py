@@ -66,6 +66,7 @@ class DrapeConfig:
     damping: float = 0.5       # fraction of velocity removed per frame (quasi-static settling)
     iterations: int = 5        # local/global iterations per frame
     thickness: float = 1.5     # cm, collision offset eps: ~0.75 resolution, so the chords of (stretched) 2 cm edges stay outside a curved body
+    body_closing: float = 1.5  # cm: the cloth collides with the body closed by a ball of this radius (SDFGrid.closed): slits narrower than twice the offset (between the thighs, the crotch) have no position at the offset from both walls (0: off)
     friction: float = 0.5      # Coulomb coefficient
     close_speed: float = 1.5   # cm per frame, seam closing
     max_step: float = 2.0      # cm, displacement cap per frame
@@ -75,6 +76,7 @@ class DrapeConfig:
     self_distance: float = 1.5  # cm: cloth-cloth repulsion between vertices > 2 rings apart (0: off)
     weld_distance: float = 1.5  # cm: stitched pairs this close are welded (start, and when the seams have closed); 0: off
     prewrap: bool = True       # wrap the flat panels around the body first (sewnb.placement)
+    pants_apart: bool = True   # garments with pants go on the legs-apart pose of a parametric body (drape_body)
     max_frames: int = 400
     static_move: float = 0.03  # cm per 1/30 s (GarmentCodeData: per frame), scaled by dt
     static_fraction: float = 0.015
@@ -188,8 +190,8 @@ class ClothSolver:
         """``weld``: optional (V,) map of the garment's vertices to simulated vertices (seam pairs
         merged, :func:`weld_groups`); rest shapes stay per triangle, so panels keep their own
         2D geometry on both sides of a welded seam."""
-        self.gm, self.grid, self.cfg = gm, sdf_grid, cfg or DrapeConfig()
-        c = self.cfg
+        self.cfg = c = cfg or DrapeConfig()
+        self.gm, self.grid = gm, sdf_grid.closed(c.body_closing)
         Vg = gm.n_vertices
         self.inv = np.arange(Vg) if weld is None else np.asarray(weld, np.int64)
         V = int(self.inv.max()) + 1 if Vg else 0
@@ -499,12 +501,33 @@ def weld_groups(gm, x: np.ndarray, dist: float, inv: np.ndarray | None = None) -
     return np.unique(roots, return_inverse=True)[1]
 
 
-def drape(gm, body=None, cfg: DrapeConfig | None = None, progress=False) -> DrapeResult:
-    """Drape a :class:`GarmentMesh` on ``body`` (default: the mean_all parametric body)."""
-    from .body import load_body
+def has_pants(panel_names) -> bool:
+    """GarmentCode names pants panels ``pant_*`` (``pant_f_l``, ``pant_r_cuff_b``, ...)."""
+    return any(str(n).lower().startswith("pant") for n in panel_names)
 
-    body = load_body() if body is None else body
+
+def drape_body(panel_names, body=None, cfg: DrapeConfig | None = None):
+    """The body a garment is draped on: ``body`` (default mean_all), or, for a garment with
+    pants and ``cfg.pants_apart``, that parametric body with its legs apart
+    (:meth:`sewnb.body.Body.apart`). GarmentCodeData does the same: its sampler drapes every
+    design with pants on ``mean_all_apart`` (thighs a few cm apart), since between straight
+    legs the crotch seam is pulled up into the slit between the thighs, narrower than the
+    cloth's collision offset, where no position is outside the body. Mesh bodies are used as
+    given (they cannot be re-posed)."""
+    from .body import Body, load_body
+
     cfg = cfg or DrapeConfig()
+    body = load_body() if body is None else body
+    if cfg.pants_apart and isinstance(body, Body) and not body.leg_spread and has_pants(panel_names):
+        return body.apart()
+    return body
+
+
+def drape(gm, body=None, cfg: DrapeConfig | None = None, progress=False) -> DrapeResult:
+    """Drape a :class:`GarmentMesh` on ``body`` (default: the mean_all parametric body; the
+    legs-apart pose for pants, :func:`drape_body`)."""
+    cfg = cfg or DrapeConfig()
+    body = drape_body(gm.panel_names, body, cfg)
     grid = body.grid(1.0)
     if cfg.prewrap:
         from .placement import prewrap
@@ -518,12 +541,11 @@ def drape_pattern(pattern, body=None, cfg: DrapeConfig | None = None, progress=F
     ``cfg.prewrap``) and drape it; returns (GarmentMesh with the wrapped ``x0``, DrapeResult)."""
     from dataclasses import replace
 
-    from .body import load_body
     from .panel_mesh import garment_mesh
 
     cfg = cfg or DrapeConfig()
-    body = load_body() if body is None else body
     gm = garment_mesh(pattern, cfg.resolution)
+    body = drape_body(gm.panel_names, body, cfg)
     if cfg.prewrap:
         from .placement import prewrap
 
@@ -538,7 +560,7 @@ class EnergyModel:
     def __init__(self, gm, sdf_grid, cfg: DrapeConfig | None = None, anchors=None, anchor_pos=None,
                  attach_y=None, dtype=torch.float64):
         self.cfg = cfg or DrapeConfig()
-        self.grid = sdf_grid
+        self.grid = sdf_grid.closed(self.cfg.body_closing)
         self.dtype = dtype
         self.faces = torch.as_tensor(gm.faces, dtype=torch.long)
         self.seams = torch.as_tensor(gm.seams, dtype=torch.long)

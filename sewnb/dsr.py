@@ -114,7 +114,7 @@ def drape_file(path, body=None, cfg=None, out_dir=None, grid_spacing: float = 1.
     (a build failure is a failed sample). Writes the welded mesh to ``out_dir`` if given."""
     from pathlib import Path
 
-    from .drape import ClothSolver, DrapeConfig
+    from .drape import ClothSolver, DrapeConfig, drape_body
     from .errors import SewnbError
     from .panel_mesh import garment_mesh
     from .pattern import load_pattern
@@ -130,9 +130,7 @@ def drape_file(path, body=None, cfg=None, out_dir=None, grid_spacing: float = 1.
     except (SewnbError, ValueError, KeyError, IndexError) as e:
         row.update(panels=-1, failures=["build"], error=str(e)[:200], seconds=round(time.time() - t0, 2))
         return row
-    from .body import load_body
-
-    body = load_body() if body is None else body
+    body = drape_body(gm.panel_names, body, cfg)
     grid = body.grid(grid_spacing)
     if cfg.prewrap:
         from .placement import prewrap

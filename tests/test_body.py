@@ -106,5 +106,52 @@ def test_fit_to_garmentcode_mean_all_under_2cm():
     assert stats["sdf_mean_all"] < 2.0
 
 
+def test_legs_apart_pose_turns_the_legs_out_about_the_hips():
+    b, a = B.Body(), B.Body().apart()
+    P, Q = b._prims["leg"].numpy(), a._prims["leg"].numpy()
+    assert np.allclose(P[0], Q[0]) and a.name == "mean_all_apart" and a.key() != b.key()
+    ang = np.degrees(np.arctan2(Q[2, 0] - Q[0, 0], Q[0, 1] - Q[2, 1]) - np.arctan2(P[2, 0] - P[0, 0], P[0, 1] - P[2, 1]))
+    assert ang == pytest.approx(B.APART_LEG_SPREAD, abs=1e-3)  # the +x leg's ankle turned out by the spread
+    ankle = np.array([[Q[2, 0], Q[2, 1] + 3.0, Q[2, 2]]])
+    assert a.sdf_numpy(ankle)[0] < 0 < b.sdf_numpy(ankle)[0] + 1.0  # the new ankle is inside the apart body only
+    torso = np.array([[0.0, 100.0, 0.0]])
+    assert a.sdf_numpy(torso)[0] == pytest.approx(b.sdf_numpy(torso)[0], abs=1e-5)
+
+
+def test_legs_apart_matches_garmentcode_mean_all_apart():
+    p = B.mean_all_obj()
+    if p is None or not (p.parent / "mean_all_apart.obj").exists():
+        pytest.skip("shared/data/bodies/mean_all_apart.obj is absent (no GarmentCode body to compare with)")
+    import trimesh
+
+    m = trimesh.load(p.parent / "mean_all_apart.obj", process=False, force="mesh")
+    m.apply_scale(100.0)
+    best, err = B.fit_leg_spread(m, angles=(B.APART_LEG_SPREAD - 1.0, B.APART_LEG_SPREAD, B.APART_LEG_SPREAD + 1.0), n=5000)
+    assert best == B.APART_LEG_SPREAD and err[best] < 1.0
+    assert B.compare_to_mesh(B.Body(), m, n=5000)["sdf_mean_legs"] > 1.5 * err[best]  # straight legs fit it worse
+
+
+def test_closing_fills_slits_narrower_than_twice_the_radius():
+    """Two 4 cm walls w/2 < |x| < w/2 + 4 (the body) around a slit of width w: closed by r, a
+    slit with w < 2 r is filled; a wider one and a lone plane keep their distances; the
+    closing never exceeds d."""
+    lo, h = np.array([-10.0, -10.0, -10.0]), 0.5
+    n = np.round(20.0 / h).astype(int) + 1
+    pts = np.stack(np.meshgrid(*[lo[i] + h * np.arange(n) for i in range(3)], indexing="ij"), -1).reshape(-1, 3)
+    mid = np.array([[0.0, 0.0, 0.0]])
+    for w, filled in ((2.0, True), (5.0, False)):
+        ax = np.abs(pts[:, 0])
+        g = B.SDFGrid(np.maximum(w / 2 - ax, ax - w / 2 - 4.0).reshape(n, n, n), lo, h)
+        c = g.closed(1.5)
+        assert (c.values <= g.values + 1e-9).all() and c.closed_r == 1.5
+        d, dc = g.query(mid, False)[0], c.query(mid, False)[0]
+        assert d == pytest.approx(w / 2, abs=1e-6)
+        assert (dc < 0) if filled else dc == pytest.approx(w / 2, abs=1e-3)
+        assert c.closed(1.5) is c  # idempotent
+    plane = B.SDFGrid((pts[:, 1] - 0.25).reshape(n, n, n), lo, h)
+    q = np.array([[1.0, 1.0, 0.5], [0.0, -0.6, 0.0]])
+    assert np.allclose(plane.closed(1.5).query(q, False), plane.query(q, False), atol=1e-3)
+
+
 def test_setup_is_importable():
     sewnb.setup(0, verbose=False)

@@ -259,3 +259,19 @@ def test_seams_blocked_by_a_shallow_ridge_pass_through_it():
         grid = baked_grid(lambda p, half=half: np.abs(p[:, 2]) - half)  # a slab |z| < half between the panels
         ids = D.ClothSolver(gm, grid, D.DrapeConfig(seam_pass_depth=4.0)).shallow_seam_vertices(gm.x0)
         assert np.array_equal(ids, np.unique(gm.seams)) if passes else len(ids) == 0
+
+
+def test_garments_with_pants_are_draped_on_the_legs_apart_body(tmp_path):
+    """GarmentCodeData's rule (its sampler's ``has_pants``): pants go on ``mean_all_apart``."""
+    body = B.Body()
+    assert D.has_pants(["pant_f_l", "wb_front"]) and not D.has_pants(["skirt_front", "left_ftorso"])
+    apart = D.drape_body(["pant_f_l", "pant_b_l"], body)
+    assert apart.leg_spread == B.APART_LEG_SPREAD and D.drape_body(["pant_f_l"], apart) is apart
+    assert D.drape_body(["skirt_front"], body) is body
+    assert D.drape_body(["pant_f_l"], body, D.DrapeConfig(pants_apart=False)) is body
+    import trimesh
+
+    path = tmp_path / "box.obj"
+    trimesh.creation.box((40.0, 170.0, 30.0)).export(path)
+    mesh_body = B.load_body(path)
+    assert D.drape_body(["pant_f_l"], mesh_body) is mesh_body  # a mesh cannot be re-posed

@@ -70,7 +70,8 @@ def run(args) -> int:
 
     config.setup(0, verbose=False)
     specs = find_specs(args.data)[: args.limit]
-    load_body(args.body).grid(1.0)  # build and cache the SDF grid once, before the workers
+    body = load_body(args.body)
+    body.grid(1.0)  # build and cache the SDF grids once, before the workers
     cfg_kw = {"resolution": args.resolution}
     if args.max_frames:
         cfg_kw["max_frames"] = args.max_frames
@@ -94,6 +95,8 @@ def run(args) -> int:
         cfg_kw["prewrap"] = args.prewrap
     if args.weld_distance is not None:
         cfg_kw["weld_distance"] = args.weld_distance
+    if DrapeConfig(**cfg_kw).pants_apart and hasattr(body, "apart"):
+        body.apart().grid(1.0)  # the legs-apart pose that garments with pants are draped on
     jobs = [(str(s), args.body, cfg_kw, args.out) for s in specs]
     if args.workers > 1:
         with mp.get_context("spawn").Pool(args.workers) as pool:
