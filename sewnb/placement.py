@@ -148,42 +148,39 @@ def panel_parts(gm, cfg: WrapConfig | None = None) -> list[str]:
 
 
 # --------------------------------------------------------------------------- wrapping
-def _girth(s, u, pid, side, bins):
-    """Girth W(s) per height bin: the length of the union of the panels' lateral extents,
-    front (side > 0) and back (side < 0) added (panels overlapping in the flat layout, e.g. a
-    waistband over a bodice's hem, count once), interpolated over empty bins."""
+def _girth(s, c, pid, bins):
+    """Girth W(s) per height bin: the length of the union of the panels' extents along the
+    circumferential coordinate ``c`` (panels overlapping in the flat layout, e.g. a waistband
+    over a bodice's hem, count once), interpolated over empty bins."""
     k = np.clip(np.digitize(s, bins) - 1, 0, len(bins) - 2)
     nb = len(bins) - 1
     W = np.zeros(nb)
-    for sg in (1.0, -1.0):
-        iv = []  # per panel: (lo, hi) per bin
-        for p in np.unique(pid[side == sg]):
-            m = (pid == p) & (side == sg)
-            lo = np.full(nb, np.inf)
-            hi = np.full(nb, -np.inf)
-            np.minimum.at(lo, k[m], u[m])
-            np.maximum.at(hi, k[m], u[m])
-            iv.append((lo, hi))
-        if not iv:
-            continue
-        lo = np.stack([a for a, _ in iv], 1)  # (nb, P)
-        hi = np.stack([b for _, b in iv], 1)
-        order = np.argsort(lo, axis=1)
-        lo = np.take_along_axis(lo, order, 1)
-        hi = np.take_along_axis(hi, order, 1)
-        for b in range(nb):
-            ok = np.isfinite(lo[b])
-            total, cur_lo, cur_hi = 0.0, None, None
-            for a, c in zip(lo[b, ok], hi[b, ok]):
-                if cur_hi is None or a > cur_hi:
-                    if cur_hi is not None:
-                        total += cur_hi - cur_lo
-                    cur_lo, cur_hi = a, c
-                else:
-                    cur_hi = max(cur_hi, c)
-            if cur_hi is not None:
-                total += cur_hi - cur_lo
-            W[b] += total
+    iv = []  # per panel: (lo, hi) per bin
+    for p in np.unique(pid):
+        m = pid == p
+        lo = np.full(nb, np.inf)
+        hi = np.full(nb, -np.inf)
+        np.minimum.at(lo, k[m], c[m])
+        np.maximum.at(hi, k[m], c[m])
+        iv.append((lo, hi))
+    lo = np.stack([a for a, _ in iv], 1)  # (nb, P)
+    hi = np.stack([b for _, b in iv], 1)
+    order = np.argsort(lo, axis=1)
+    lo = np.take_along_axis(lo, order, 1)
+    hi = np.take_along_axis(hi, order, 1)
+    for b in range(nb):
+        ok = np.isfinite(lo[b])
+        total, cur_lo, cur_hi = 0.0, None, None
+        for a, e in zip(lo[b, ok], hi[b, ok]):
+            if cur_hi is None or a > cur_hi:
+                if cur_hi is not None:
+                    total += cur_hi - cur_lo
+                cur_lo, cur_hi = a, e
+            else:
+                cur_hi = max(cur_hi, e)
+        if cur_hi is not None:
+            total += cur_hi - cur_lo
+        W[b] = total
     centres = 0.5 * (bins[1:] + bins[:-1])
     ok = W > 0
     if not ok.any():
@@ -224,45 +221,71 @@ def _ellipse_arc_angle(t, a, b, phi_max, n=129):
     return phi[k] + frac * (phi[1] - phi[0]), L[:, -1]
 
 
+# a radius (cm) larger than any garment's: panels facing different directions get disjoint
+# ranges of the circumferential coordinate R phi0 + u that the girth is measured in
+_R_APART = 100.0
+
+
+def _ellipse_around(phi0, u, A, B, n=257):
+    """Per point: the angle phi in [-pi, pi] at arc length ``u`` (|u| at most half the
+    perimeter) along the ellipse ``(A sin phi, B cos phi)`` (half-axes per point) from the
+    point at the share ``(phi0 + pi) / 2 pi`` of its perimeter from phi = -pi: panels facing
+    evenly spaced directions get evenly spaced arcs (on an ellipse equal angles would not),
+    and phi0 = 0, pi (front, back) stay at angles 0, pi by symmetry."""
+    phi = np.linspace(-np.pi, np.pi, n)
+    dphi = phi[1] - phi[0]
+    seg = np.hypot(A[:, None] * np.diff(np.sin(phi))[None], B[:, None] * np.diff(np.cos(phi))[None])
+    L = np.concatenate([np.zeros((len(u), 1)), np.cumsum(seg, 1)], 1)  # (N, n) arc length from -pi
+    P = L[:, -1]
+    r = np.arange(len(u))
+    t0 = (phi0 + np.pi) / (2 * np.pi) * P  # the share of the perimeter phi0 is around it
+    t = np.mod(t0 + np.clip(u, -P / 2, P / 2), P)
+    k = np.clip((L < t[:, None]).sum(1) - 1, 0, n - 2)
+    frac = (t - L[r, k]) / np.maximum(L[r, k + 1] - L[r, k], 1e-12)
+    return phi[k] + frac * dphi
+
+
 def _wrap(p, pid, normals, axis_fn, e, w, radius_fn, bins, slope=0.35, monotone_above=None, ellipse_fn=None):
     """Wrap points ``p`` (N, 3) of panels ``pid`` around the axis ``axis_fn(s)`` (direction e),
-    lateral direction ``w``; returns the wrapped points. The radius profile only ever grows from
-    ``max(W / 2 pi, radius_fn)``: its slope is limited to ``slope`` (abrupt radius changes
-    would shear the cloth) and above ``monotone_above`` it does not shrink upwards (bodice
-    straps keep the angle of the chest below them). With ``ellipse_fn(s) -> (A, B)`` the cloth
-    goes around an ellipse instead, ``A`` across (along ``w``) and ``B`` deep, both scaled up
-    where the girth W exceeds its perimeter; arc length across the axis is preserved."""
+    ``w`` the lateral direction of the group (across the body); returns the wrapped points.
+    Each panel keeps the direction it faces (angle phi0 of its outward normal about the axis:
+    front and back panels, or the panels of a many-panel skirt placed all around) and its
+    lateral coordinate u (in its plane, perpendicular to the axis) becomes arc length from
+    phi0 along an ellipse ``A sin(phi) w + B cos(phi) (w x e)`` around the axis. The circle
+    (``ellipse_fn`` None) has ``A = B = max(W / 2 pi, radius_fn)``: ``W(s)`` is the girth, the
+    summed panel width at that height, and the profile only ever grows from there: its slope is
+    limited to ``slope`` (abrupt radius changes would shear the cloth) and above
+    ``monotone_above`` it does not shrink upwards (bodice straps keep the angle of the chest
+    below them). ``ellipse_fn(s) -> (A, B)`` gives the half-axes across and deep, both scaled
+    up where the girth exceeds the perimeter."""
     a0 = axis_fn(np.zeros(1))[0]
     s = (p - a0) @ e
     a = axis_fn(s)
     d = p - a
-    u = d @ w
     nrm = normals[pid]
     nrm = nrm - (nrm @ e)[:, None] * e  # in the plane perpendicular to the axis
     side = np.sign((d * nrm).sum(1))
     side[side == 0] = 1.0
-    Wb = _girth(s, u, pid, side * np.sign(nrm @ normals[pid[0]] + 1e-9), bins)
+    nout = nrm * side[:, None]
+    nout /= np.maximum(np.linalg.norm(nout, axis=1, keepdims=True), 1e-12)
+    zh = np.cross(w, e)
+    u = (d * np.cross(e, nout)).sum(1)  # lateral coordinate in the panel's plane
+    phi0 = np.arctan2(nout @ w, nout @ zh)  # the direction the panel faces: 0 along w x e, pi/2 along w
+    Wb = _girth(s, _R_APART * phi0 + u, pid, bins)
     centres = 0.5 * (bins[1:] + bins[:-1])
     lo_s, hi_s = s.min() - bins[1] + bins[0], s.max() + bins[1] - bins[0]
     inside = (centres >= lo_s) & (centres <= hi_s)
     up = np.where(inside & (centres > monotone_above))[0] if monotone_above is not None else None
     step = slope * (bins[1] - bins[0])
-    nout = nrm * side[:, None]
-    nout /= np.maximum(np.linalg.norm(nout, axis=1, keepdims=True), 1e-12)
-    wl = w - (nout * w).sum(1, keepdims=True) * nout
-    wl /= np.maximum(np.linalg.norm(wl, axis=1, keepdims=True), 1e-12)
     if ellipse_fn is not None:
         A0, B0 = ellipse_fn(centres)
         f = np.maximum(1.0, Wb / np.maximum(_ellipse_perimeter(A0, B0), 1e-9))
-        Ab = _limit_slope(f * A0, inside, step, up)
-        Bb = _limit_slope(f * B0, inside, step, up)
-        A, B = np.interp(s, centres, Ab), np.interp(s, centres, Bb)
-        ph = np.sign(u) * _ellipse_arc_angle(np.abs(u), B, A, np.pi)[0]  # phi = 0 on nout
-        return a + (B * np.cos(ph))[:, None] * nout + (A * np.sin(ph))[:, None] * wl
-    rb = _limit_slope(np.maximum(Wb / (2 * np.pi), radius_fn(centres)), inside, step, up)
-    r = np.interp(s, centres, rb)
-    th = np.clip(u / r, -np.pi, np.pi)
-    return a + r[:, None] * (np.cos(th)[:, None] * nout + np.sin(th)[:, None] * wl)
+        A = np.interp(s, centres, _limit_slope(f * A0, inside, step, up))
+        B = np.interp(s, centres, _limit_slope(f * B0, inside, step, up))
+    else:
+        A = B = np.interp(s, centres, _limit_slope(np.maximum(Wb / (2 * np.pi), radius_fn(centres)), inside, step, up))
+    ph = _ellipse_around(phi0, u, A, B)
+    return a + (A * np.sin(ph))[:, None] * w + (B * np.cos(ph))[:, None] * zh
 
 
 def _quarter_ellipse(a, b, n=65):

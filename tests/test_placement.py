@@ -56,6 +56,28 @@ def test_wrap_closes_side_seams_and_keeps_lengths(grid):
     assert (grid.query(w.x0, with_grad=False) > 0).mean() > 0.95
 
 
+def test_many_panel_skirt_laid_out_all_around_closes(grid):
+    """GarmentCode's many-panel skirts place panel i facing the angle 360 i / n about Y (not
+    front/back): each keeps its direction, neighbours meet, nothing starts inside the body."""
+    n, w, h, R = 8, 16.0, 40.0, 40.0
+    panels = {}
+    for i in range(n):
+        a = 2 * np.pi * i / n
+        # the panel's local x runs along its lateral direction (cos a, 0, -sin a); centred on its normal
+        T = np.array([R * np.sin(a), 60.0, R * np.cos(a)]) - (w / 2) * np.array([np.cos(a), 0.0, -np.sin(a)])
+        panels[f"skirt_panel_{i}"] = rect(f"skirt_panel_{i}", w, h, T=T, R=(0, np.degrees(a), 0))
+    stitches = [Stitch((f"skirt_panel_{i}", 1), (f"skirt_panel_{(i + 1) % n}", 3)) for i in range(n)]
+    gm = pm.garment_mesh(Pattern("many", panels, stitches), 2.0)
+    assert seam_gaps(gm, gm.x0).min() > 10  # laid out 40 cm from the axis
+    wr = P.prewrap(gm, grid=grid, cfg=P.WrapConfig(lift=False, shoulders=False))
+    assert seam_gaps(wr, wr.x0).max() < 3.0
+    assert (grid.query(wr.x0, with_grad=False) > 0).all()
+    for i in range(n):  # each panel still faces its own direction
+        c = wr.x0[gm.panel_of_vertex == i].mean(0)
+        a = 2 * np.pi * i / n
+        assert np.dot([c[0], c[2] - P.BodySections(grid).at("zc", c[1:2])[0]], [np.sin(a), np.cos(a)]) > 0.9 * np.hypot(c[0], c[2])
+
+
 def test_ellipse_wrap_follows_the_body_section(grid):
     """The default wrap goes around an ellipse fitted to the torso section (wider than deep),
     scaled to the girth: arc length kept, seams met, and the cloth starts outside the body."""
