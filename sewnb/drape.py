@@ -72,12 +72,13 @@ class DrapeConfig:
     max_step: float = 2.0      # cm, displacement cap per frame
     min_close_frames: int = 15
     ccd_margin: float = 0.25   # cm: only vertices farther than thickness + this from the body at a frame's start are rewound to where they crossed it
+    free_depth: float = 1.5    # cm: vertices starting deeper than this inside the body pass through it while the seams close (0: off)
     seam_pass_depth: float = 4.0  # cm: while closing, a seam row whose gap midpoint is at most this deep inside the body (a shoulder) passes through it (0: off)
     self_distance: float = 1.5  # cm: cloth-cloth repulsion between vertices > 2 rings apart (0: off)
     weld_distance: float = 1.5  # cm: stitched pairs this close are welded (start, and when the seams have closed); 0: off
     prewrap: bool = True       # wrap the flat panels around the body first (sewnb.placement)
     pants_apart: bool = True   # garments with pants go on the legs-apart pose of a parametric body (drape_body)
-    max_frames: int = 400
+    max_frames: int = 1200     # GarmentCodeData allows 2,400 frames before it calls a drape not static; at 400, 34 of the 39 generated garments that failed only not_static (gen200) were still settling
     static_move: float = 0.03  # cm per 1/30 s (GarmentCodeData: per frame), scaled by dt
     static_fraction: float = 0.015
     static_frames: int = 3
@@ -395,7 +396,13 @@ class ClothSolver:
         S = self
         if c.weld_distance > 0:
             S = S.welded_with(xg, c.weld_distance)
-        x = S.push_out(S.pool(xg))
+        x = S.pool(xg)
+        # vertices starting deep inside the body (a sleeve cap wrapped into the shoulder) ignore
+        # it while the seams close and are pushed out when they have: along the SDF normal from
+        # deep inside, neighbours would go out on opposite sides of a limb
+        deep = np.where(S.grid.query(x, with_grad=False) < -c.free_depth)[0] if c.free_depth > 0 else np.zeros(0, np.int64)
+        out = np.setdiff1d(np.arange(len(x)), deep)
+        x[out] = S.push_out(x[out])
         v = np.zeros_like(x)
         gap0 = S.A @ x
         close = max(c.min_close_frames, int(np.ceil(np.linalg.norm(gap0, axis=1).max(initial=0) / c.close_speed)))
@@ -419,14 +426,14 @@ class ClothSolver:
             y = x + c.dt * v
             y[:, 1] -= c.dt**2 * g
             closing = frame < close
-            if frame == close and c.seam_pass_depth > 0:
-                x = S.push_out(x)  # seams closed through a shoulder: back out, over it
+            if frame == close and (c.seam_pass_depth > 0 or len(deep)):
+                x = S.push_out(x)  # seams closed through a shoulder (or from inside it): back out, over it
             # seam gaps shrink linearly to zero; no gravity and no friction while closing
             target = gap0 * s
             rhs_fixed = mh * y + c.seam * (S.A.T @ target)
             solve, mu = S.solve, (0.0 if closing else c.friction)
             d_start = S.grid.query(x, with_grad=False)
-            free = S.shallow_seam_vertices(x) if closing else np.zeros(0, np.int64)
+            free = np.union1d(S.shallow_seam_vertices(x), deep) if closing else np.zeros(0, np.int64)
             xn = y.copy()
             for _ in range(c.iterations):
                 att = xn.copy()

@@ -275,3 +275,19 @@ def test_garments_with_pants_are_draped_on_the_legs_apart_body(tmp_path):
     trimesh.creation.box((40.0, 170.0, 30.0)).export(path)
     mesh_body = B.load_body(path)
     assert D.drape_body(["pant_f_l"], mesh_body) is mesh_body  # a mesh cannot be re-posed
+
+
+def test_vertices_starting_deep_inside_pass_through_while_the_seams_close():
+    """``free_depth``: a small panel placed 5 cm deep inside a slab body, sewn to a panel in front
+    of it, follows its seam out through the front face; pushed out along the SDF normal at the
+    start instead (``free_depth=0``), it goes out of the nearer, back face and stays behind."""
+    front = rect("front", 12, 6, T=(-6, 100, 9))
+    back = rect("back", 12, 6, T=(6, 100, -1), R=(0, 180, 0))
+    pat = Pattern("pocket", {"front": front, "back": back}, [Stitch(("front", 2), ("back", 2))])
+    gm = pm.garment_mesh(pat, 2.0)
+    grid = baked_grid(lambda p: np.abs(p[:, 2]) - 6.0)  # the slab |z| < 6
+    is_back = gm.panel_of_vertex == gm.panel_names.index("back")
+    for depth, through in ((1.5, True), (0.0, False)):
+        r = D.ClothSolver(gm, grid, D.DrapeConfig(gravity=0.0, max_frames=60, free_depth=depth)).run()
+        assert (grid.query(r.x, with_grad=False) > 0).all()
+        assert (r.x[is_back, 2] > 6.0).all() if through else (r.x[is_back, 2] < -6.0).any()
