@@ -18,7 +18,10 @@ Cloth model (cm, g, s), rest shape = the 2D panels (:class:`sewnb.panel_mesh.Gar
   (:meth:`ClothSolver.shallow_seam_vertices`);
 * gravity, attachments (``lower_interface`` / ``strapless_top`` vertices held at their height
   by springs while the garment settles), body collision at a thickness ``eps`` against an SDF
-  grid with Coulomb friction;
+  grid with Coulomb friction; the grid is the body *closed* by a ball of ``body_closing`` cm
+  (:meth:`sewnb.body.SDFGrid.closed`: no vertex fits at ``eps`` from both walls of a narrower
+  slit); vertices that start more than ``free_depth`` inside the body pass through it while the
+  seams close; garments with pants go on the legs-apart body (:func:`drape_body`);
 * cloth-cloth contact: vertices closer than ``self_distance`` that are more than two rings apart
   in the mesh (seams count as edges) are pushed apart (KD-tree pairs), before the body
   collision of every local/global iteration, so folds and layers do not pass through each other.
