@@ -69,6 +69,7 @@ class DrapeConfig:
     damping: float = 0.5       # fraction of velocity removed per frame (quasi-static settling)
     iterations: int = 5        # local/global iterations per frame
     thickness: float = 1.5     # cm, collision offset eps: ~0.75 resolution, so the chords of (stretched) 2 cm edges stay outside a curved body
+    sleeve_thickness: float = 0.5  # cm: the offset of sleeve and cuff vertices (contact_offsets): around a 3-5 cm arm, 1.5 cm adds 9.4 cm to the girth a sleeve must reach
     body_closing: float = 1.5  # cm: the cloth collides with the body closed by a ball of this radius (SDFGrid.closed): slits narrower than twice the offset (between the thighs, the crotch) have no position at the offset from both walls (0: off)
     friction: float = 0.5      # Coulomb coefficient
     close_speed: float = 1.5   # cm per frame, seam closing
@@ -164,6 +165,17 @@ def polar_rotation(F: np.ndarray) -> np.ndarray:
     return R
 
 
+def contact_offsets(gm, cfg: "DrapeConfig") -> np.ndarray:
+    """(V,) collision offset eps of each garment vertex: ``sleeve_thickness`` on sleeves and
+    cuffs (GarmentCode names, pants cuffs excluded), ``thickness`` elsewhere. A 1.5 cm offset
+    keeps the chords of stretched 2 cm edges outside the torso, but on a limb it makes the girth
+    to reach 2 pi eps = 9.4 cm longer than the arm's, more than a fitted sleeve's ease."""
+    names = [n.lower() for n in gm.panel_names]
+    sleeve = np.array([("sleeve" in n or "cuff" in n) and "pant" not in n for n in names], bool)
+    return np.where(sleeve[gm.panel_of_vertex] if len(names) else np.zeros(gm.n_vertices, bool),
+                    cfg.sleeve_thickness, cfg.thickness)
+
+
 # --------------------------------------------------------------------------- the solver
 @dataclass
 class DrapeResult:
@@ -201,6 +213,8 @@ class ClothSolver:
         V = int(self.inv.max()) + 1 if Vg else 0
         self.n = V
         self._count = np.bincount(self.inv, minlength=V).astype(float)
+        self.eps = np.full(V, np.inf)
+        np.minimum.at(self.eps, self.inv, contact_offsets(gm, self.cfg))
         F = self.inv[gm.faces]
         T = len(F)
         tri2d = torch.as_tensor(gm.rest2d[gm.faces].reshape(-1, 2), dtype=torch.float64)
@@ -285,7 +299,7 @@ class ClothSolver:
         contrib = self._wB[:, :, None, 0] * R[:, None, :, 0] + self._wB[:, :, None, 1] * R[:, None, :, 1]  # (T,3v,3k)
         return self._scatter @ contrib.reshape(-1, 3)
 
-    def _collide(self, x, x_start, d_start=None, friction=None):
+    def _collide(self, x, x_start, d_start=None, friction=None, rows=None):
         """Collision response: displacement capped at ``max_step`` per frame; a vertex that
         came from farther than ``thickness + ccd_margin`` and crossed the surface during the
         frame goes back along its path to the crossing (continuous collision, no tunnelling
@@ -293,10 +307,11 @@ class ClothSolver:
         with Coulomb friction on the tangential displacement of the frame. Vertices resting at
         the offset are only projected, so they can slide: rewinding them too (``ccd_margin =
         0``) sent a resting vertex pulled into the body back to where it started, every frame,
-        pinning it while its neighbours moved on (edges stretched to several times their length)."""
+        pinning it while its neighbours moved on (edges stretched to several times their length).
+        ``rows``: the simulated vertices that ``x`` holds (default all), for their offsets."""
         c = self.cfg
         mu = c.friction if friction is None else friction
-        eps = c.thickness
+        eps = self.eps if rows is None else self.eps[rows]
         step = x - x_start
         ln = np.linalg.norm(step, axis=1, keepdims=True)
         x = x_start + step * np.minimum(1.0, c.max_step / np.maximum(ln, 1e-12))
@@ -305,12 +320,12 @@ class ClothSolver:
         if d_start is not None:
             cross = hit & (d_start >= eps + c.ccd_margin) & (d < 0.0)
             if cross.any():
-                t = np.clip((d_start[cross] - eps) / np.maximum(d_start[cross] - d[cross], 1e-9), 0, 1)
+                t = np.clip((d_start[cross] - eps[cross]) / np.maximum(d_start[cross] - d[cross], 1e-9), 0, 1)
                 x[cross] = x_start[cross] + t[:, None] * (x[cross] - x_start[cross])
                 d[cross], n[cross] = self.grid.query(x[cross])
         if hit.any():
             nh = n[hit] / np.maximum(np.linalg.norm(n[hit], axis=1, keepdims=True), 1e-9)
-            pen = np.maximum(eps - d[hit], 0.0)
+            pen = np.maximum(eps[hit] - d[hit], 0.0)
             xh = x[hit] + pen[:, None] * nh
             dx = xh - x_start[hit]
             tang = dx - (dx * nh).sum(1, keepdims=True) * nh
@@ -371,10 +386,11 @@ class ClothSolver:
         rows = (dm < self.cfg.thickness) & (dm > -self.cfg.seam_pass_depth)
         return np.unique(np.concatenate([i[rows], j[rows & (t < 1)], k[rows & (t > 0)]]))
 
-    def push_out(self, x):
-        """Move vertices that start inside the body (or closer than eps) out along the normal."""
+    def push_out(self, x, rows=None):
+        """Move vertices that start inside the body (or closer than eps) out along the normal
+        (``rows``: which simulated vertices ``x`` holds, default all)."""
         for _ in range(3):
-            x, _ = self._collide(x, x)
+            x, _ = self._collide(x, x, rows=rows)
         return x
 
     def welded_with(self, xg: np.ndarray, dist: float) -> "ClothSolver":
@@ -405,7 +421,7 @@ class ClothSolver:
         # deep inside, neighbours would go out on opposite sides of a limb
         deep = np.where(S.grid.query(x, with_grad=False) < -c.free_depth)[0] if c.free_depth > 0 else np.zeros(0, np.int64)
         out = np.setdiff1d(np.arange(len(x)), deep)
-        x[out] = S.push_out(x[out])
+        x[out] = S.push_out(x[out], out)
         v = np.zeros_like(x)
         gap0 = S.A @ x
         close = max(c.min_close_frames, int(np.ceil(np.linalg.norm(gap0, axis=1).max(initial=0) / c.close_speed)))
@@ -580,6 +596,7 @@ class EnergyModel:
         self.anchors = None if anchors is None else torch.as_tensor(anchors, dtype=torch.bool)
         self.anchor_pos = None if anchor_pos is None else torch.as_tensor(anchor_pos, dtype=dtype)
         self.n = gm.n_vertices
+        self.eps = torch.as_tensor(contact_offsets(gm, self.cfg), dtype=dtype)
 
     def __call__(self, x: torch.Tensor, rest2d: torch.Tensor) -> torch.Tensor:
         c = self.cfg
@@ -602,7 +619,7 @@ class EnergyModel:
         mass = c.density * Av
         e_g = c.gravity * (mass * x[:, 1]).sum()
         d = self.grid.query_torch(x)
-        e_c = c.collision_penalty * (torch.relu(c.thickness - d) ** 3).sum()
+        e_c = c.collision_penalty * (torch.relu(self.eps - d) ** 3).sum()
         e = e_s + e_b + e_seam + e_g + e_c
         if self.attach_y is not None and self.attach.any():
             e = e + 0.5 * c.attach * ((x[self.attach, 1] - self.attach_y[self.attach]) ** 2).sum()

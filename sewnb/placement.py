@@ -38,6 +38,7 @@ PARTS = ("torso", "arm_l", "arm_r", "pants", "flat")
 @dataclasses.dataclass
 class WrapConfig:
     margin: float = 2.0        # cm outside the body's equivalent cross-section radius
+    arm_margin: float = 2.0    # cm outside the arm's cones (sleeves)
     bin: float = 2.0           # cm, height bins of the girth W(s)
     neck_y: float = 146.0      # cm: panels centred above this stay flat (hoods)
     chest_y: float = 115.0     # cm: above this the torso wrap radius does not shrink upwards
@@ -469,7 +470,20 @@ def prewrap(gm, body=None, grid=None, cfg: WrapConfig | None = None):
             return sh[None, :] + s[:, None] * ep[None, :]
 
         def arm_r(s, L=L):
-            return np.interp(s, [0.0, 0.5 * L, L], radii[:3]) + cfg.margin
+            return np.interp(s, [0.0, 0.5 * L, L], radii[:3]) + cfg.arm_margin
 
         x[m] = _wrap(gm.x0[m], pov[m], normals, arm_axis, ep, w, arm_r, bins - 50.0)
+        # the wrap ran about ep, the arm's direction in the panels' plane (so that s and u are
+        # in-plane coordinates); turn it about the shoulder onto the arm itself (the A-pose arm
+        # points ~7 degrees out of GarmentCode's sleeve plane: 6 cm off at the wrist)
+        x[m] = sh + (x[m] - sh) @ _rotation_between(ep, e).T
     return dataclasses.replace(gm, x0=x)
+
+
+def _rotation_between(a, b) -> np.ndarray:
+    """The 3x3 rotation taking unit vector ``a`` to unit vector ``b`` about ``a x b`` (Rodrigues)."""
+    v, c = np.cross(a, b), float(np.dot(a, b))
+    if np.linalg.norm(v) < 1e-12:
+        return np.eye(3)
+    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    return np.eye(3) + K + K @ K / (1.0 + c)

@@ -239,11 +239,11 @@ def test_resting_vertices_slide_instead_of_sticking():
     moved = np.array([[1.0, 99.9, 0.0]])  # 1 cm along the surface, ending 0.1 cm inside the body
     for margin, x_end in ((0.0, 0.0), (0.25, 1.0)):
         sol = D.ClothSolver(gm, grid, D.DrapeConfig(ccd_margin=margin))
-        x, _ = sol._collide(moved.copy(), start, grid.query(start, with_grad=False), 0.0)
+        x, _ = sol._collide(moved.copy(), start, grid.query(start, with_grad=False), 0.0, rows=[0])
         assert x[0, 1] == pytest.approx(100.0 + eps, abs=1e-6) and x[0, 0] == pytest.approx(x_end, abs=1e-6)
     far = np.array([[0.0, 101.9, 0.0]])  # from 0.4 cm outside the offset (> ccd_margin): stopped where it crossed
     sol = D.ClothSolver(gm, grid, D.DrapeConfig(ccd_margin=0.25))
-    x, _ = sol._collide(np.array([[1.0, 98.0, 0.0]]), far, grid.query(far, with_grad=False), 0.0)
+    x, _ = sol._collide(np.array([[1.0, 98.0, 0.0]]), far, grid.query(far, with_grad=False), 0.0, rows=[0])
     assert x[0, 1] == pytest.approx(100.0 + eps, abs=1e-6) and 0.0 < x[0, 0] < 0.5
 
 
@@ -291,3 +291,14 @@ def test_vertices_starting_deep_inside_pass_through_while_the_seams_close():
         r = D.ClothSolver(gm, grid, D.DrapeConfig(gravity=0.0, max_frames=60, free_depth=depth)).run()
         assert (grid.query(r.x, with_grad=False) > 0).all()
         assert (r.x[is_back, 2] > 6.0).all() if through else (r.x[is_back, 2] < -6.0).any()
+
+
+def test_sleeves_and_cuffs_get_the_thin_contact_offset():
+    panels = {n: rect(n, 10, 10, T=(0, 100 + 12 * i, 0)) for i, n in enumerate(["left_sleeve_f", "right_cuff", "pant_l_cuff_f", "front"])}
+    gm = pm.garment_mesh(Pattern("p", panels, []), 2.0)
+    cfg = D.DrapeConfig(thickness=1.5, sleeve_thickness=0.5)
+    eps = D.contact_offsets(gm, cfg)
+    want = {"left_sleeve_f": 0.5, "right_cuff": 0.5, "pant_l_cuff_f": 1.5, "front": 1.5}
+    for i, n in enumerate(gm.panel_names):
+        assert np.all(eps[gm.panel_of_vertex == i] == want[n])
+    assert np.array_equal(D.ClothSolver(gm, FAR, cfg).eps, eps)

@@ -121,3 +121,28 @@ def test_welded_drape_keeps_seams_shut_and_returns_every_vertex():
     assert r.x.shape == gm.x0.shape and np.isfinite(r.x).all()
     assert r.seam_gap_max < 1e-9  # closed, then welded: exactly shut
     assert not r.diverged
+
+
+def test_sleeves_are_wrapped_around_the_arm_itself(grid):
+    """GarmentCode lays sleeves in a plane that the A-pose arm points out of (~7 degrees); the
+    wrapped sleeve is turned onto the arm's axis, so its cross-sections are centred on it."""
+    from sewnb.garments import generate_garment
+
+    body = B.load_body()
+    sh, wr = P.arm_chain(body)[0], P.arm_chain(body)[2]
+    e = (wr - sh) / np.linalg.norm(wr - sh)
+    for seed in range(40):
+        pat = generate_garment("top", rng=np.random.default_rng(seed))
+        gm = pm.garment_mesh(pat, 2.0)
+        arm = np.array(P.panel_parts(gm))[gm.panel_of_vertex] == "arm_l"
+        if arm.any() and ((gm.x0[arm] - sh) @ e).max() > 30:
+            break
+    else:
+        pytest.skip("no long-sleeved top among the seeds")
+    x = P.prewrap(gm, body, grid).x0[arm]
+    s = (x - sh) @ e
+    for lo in (15.0, 25.0):
+        sec = x[(s > lo) & (s < lo + 5)]
+        r = sec - sh
+        r = np.linalg.norm(r - (r @ e)[:, None] * e, axis=1)
+        assert r.max() - r.min() < 1.0, lo  # coaxial with the arm (unturned: 4.4 and 6.8 cm spread, partly inside it)
