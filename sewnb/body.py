@@ -407,8 +407,10 @@ class SDFGrid:
 
         V = self.values.astype(np.float64)
         sel = (V < r) & (V > -band)
+        if not sel.any():
+            return self
         v, f = surface_nets(self.values - r, self.origin, self.spacing)
-        if not sel.any() or not len(f):
+        if not len(f):
             return self
         mesh = trimesh.Trimesh(v, f, process=False)
         n = int(np.ceil(mesh.area / (0.25 * self.spacing) ** 2))

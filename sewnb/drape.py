@@ -172,8 +172,7 @@ def contact_offsets(gm, cfg: "DrapeConfig") -> np.ndarray:
     to reach 2 pi eps = 9.4 cm longer than the arm's, more than a fitted sleeve's ease."""
     names = [n.lower() for n in gm.panel_names]
     sleeve = np.array([("sleeve" in n or "cuff" in n) and "pant" not in n for n in names], bool)
-    return np.where(sleeve[gm.panel_of_vertex] if len(names) else np.zeros(gm.n_vertices, bool),
-                    cfg.sleeve_thickness, cfg.thickness)
+    return np.where(sleeve[gm.panel_of_vertex], cfg.sleeve_thickness, cfg.thickness)
 
 
 # --------------------------------------------------------------------------- the solver
@@ -301,7 +300,7 @@ class ClothSolver:
 
     def _collide(self, x, x_start, d_start=None, friction=None, rows=None):
         """Collision response: displacement capped at ``max_step`` per frame; a vertex that
-        came from farther than ``thickness + ccd_margin`` and crossed the surface during the
+        came from farther than its offset ``eps`` + ``ccd_margin`` and crossed the surface during the
         frame goes back along its path to the crossing (continuous collision, no tunnelling
         through thin limbs); vertices closer than eps are projected out along the SDF normal,
         with Coulomb friction on the tangential displacement of the frame. Vertices resting at

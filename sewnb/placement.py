@@ -38,7 +38,6 @@ PARTS = ("torso", "arm_l", "arm_r", "pants", "flat")
 @dataclasses.dataclass
 class WrapConfig:
     margin: float = 2.0        # cm outside the body's equivalent cross-section radius
-    arm_margin: float = 2.0    # cm outside the arm's cones (sleeves)
     bin: float = 2.0           # cm, height bins of the girth W(s)
     neck_y: float = 146.0      # cm: panels centred above this stay flat (hoods)
     chest_y: float = 115.0     # cm: above this the torso wrap radius does not shrink upwards
@@ -470,7 +469,7 @@ def prewrap(gm, body=None, grid=None, cfg: WrapConfig | None = None):
             return sh[None, :] + s[:, None] * ep[None, :]
 
         def arm_r(s, L=L):
-            return np.interp(s, [0.0, 0.5 * L, L], radii[:3]) + cfg.arm_margin
+            return np.interp(s, [0.0, 0.5 * L, L], radii[:3]) + cfg.margin
 
         x[m] = _wrap(gm.x0[m], pov[m], normals, arm_axis, ep, w, arm_r, bins - 50.0)
         # the wrap ran about ep, the arm's direction in the panels' plane (so that s and u are

@@ -78,7 +78,7 @@ def run(args) -> int:
     from dataclasses import fields
     from fractions import Fraction
 
-    from ..drape import DrapeConfig
+    from ..drape import DrapeConfig, drape_body
     from ..errors import ConfigError
 
     types = {f.name: f.type for f in fields(DrapeConfig)}
@@ -95,8 +95,7 @@ def run(args) -> int:
         cfg_kw["prewrap"] = args.prewrap
     if args.weld_distance is not None:
         cfg_kw["weld_distance"] = args.weld_distance
-    if DrapeConfig(**cfg_kw).pants_apart and hasattr(body, "apart"):
-        body.apart().grid(1.0)  # the legs-apart pose that garments with pants are draped on
+    drape_body(["pant"], body, DrapeConfig(**cfg_kw)).grid(1.0)  # the body a garment with pants gets
     jobs = [(str(s), args.body, cfg_kw, args.out) for s in specs]
     if args.workers > 1:
         with mp.get_context("spawn").Pool(args.workers) as pool:
