@@ -54,6 +54,15 @@ def main(argv=None):
         s = B.compare_to_mesh(body, m)
         rows.append({"what": "mean |sdf| of mean_all.obj surface, torso", "value": s["sdf_mean_torso"], "unit": "cm"})
         rows.append({"what": "mean |sdf| of mean_all.obj surface, all", "value": s["sdf_mean_all"], "unit": "cm"})
+        apart = obj.parent / "mean_all_apart.obj"
+        if apart.exists():  # the legs-apart pose (garments with pants) against GarmentCode's own
+            ma = trimesh.load(apart, process=False, force="mesh")
+            ma.apply_scale(100.0)
+            best, err = B.fit_leg_spread(ma)
+            rows.append({"what": f"mean |sdf| of mean_all_apart.obj legs, Body.apart() ({B.APART_LEG_SPREAD} deg)",
+                         "value": err[B.APART_LEG_SPREAD], "unit": "cm"})
+            rows.append({"what": "  same, straight legs (0 deg)", "value": err[0.0], "unit": "cm"})
+            rows.append({"what": "  best spread over 0-10 deg in 0.5 deg steps", "value": best, "unit": "deg"})
     bm = body.mesh(1.0)
     times = []
     for _ in range(5):
