@@ -70,6 +70,7 @@ class DrapeConfig:
     iterations: int = 5        # local/global iterations per frame
     thickness: float = 1.5     # cm, collision offset eps: ~0.75 resolution, so the chords of (stretched) 2 cm edges stay outside a curved body
     sleeve_thickness: float = 0.5  # cm: the offset of sleeve and cuff vertices (contact_offsets): around a 3-5 cm arm, 1.5 cm adds 9.4 cm to the girth a sleeve must reach
+    offset_ramp: float = 0.25  # cm of offset per cm of cloth from a sleeve to the thickness elsewhere (0: a step at the armhole seam)
     body_closing: float = 1.5  # cm: the cloth collides with the body closed by a ball of this radius (SDFGrid.closed): slits narrower than twice the offset (between the thighs, the crotch) have no position at the offset from both walls (0: off)
     friction: float = 0.5      # Coulomb coefficient
     close_speed: float = 1.5   # cm per frame, seam closing
@@ -167,12 +168,31 @@ def polar_rotation(F: np.ndarray) -> np.ndarray:
 
 def contact_offsets(gm, cfg: "DrapeConfig") -> np.ndarray:
     """(V,) collision offset eps of each garment vertex: ``sleeve_thickness`` on sleeves and
-    cuffs (GarmentCode names, pants cuffs excluded), ``thickness`` elsewhere. A 1.5 cm offset
-    keeps the chords of stretched 2 cm edges outside the torso, but on a limb it makes the girth
-    to reach 2 pi eps = 9.4 cm longer than the arm's, more than a fitted sleeve's ease."""
+    cuffs (GarmentCode names, pants cuffs excluded), rising by ``offset_ramp`` cm per cm of cloth
+    (mesh edges at their rest length, seam rows at zero) away from them, up to ``thickness``.
+    A 1.5 cm offset keeps the chords of stretched 2 cm edges outside the torso, but on a limb it
+    makes the girth to reach 2 pi eps = 9.4 cm longer than the arm's, more than a fitted sleeve's
+    ease. The ramp gives both sides of an armhole seam the same offset: with a step there, the
+    collision held the torso side 1 cm farther out than the sleeve side, an open seam."""
+    from scipy.sparse.csgraph import dijkstra
+
     names = [n.lower() for n in gm.panel_names]
     sleeve = np.array([("sleeve" in n or "cuff" in n) and "pant" not in n for n in names], bool)
-    return np.where(sleeve[gm.panel_of_vertex], cfg.sleeve_thickness, cfg.thickness)
+    thin = sleeve[gm.panel_of_vertex]
+    eps = np.where(thin, cfg.sleeve_thickness, cfg.thickness)
+    rise = cfg.thickness - cfg.sleeve_thickness
+    if not thin.any() or thin.all() or rise <= 0 or cfg.offset_ramp <= 0:
+        return eps
+    e = np.concatenate([gm.faces[:, [0, 1]], gm.faces[:, [1, 2]], gm.faces[:, [2, 0]]])
+    w = np.linalg.norm(gm.rest2d[e[:, 0]] - gm.rest2d[e[:, 1]], axis=1)
+    if len(gm.seams):  # a stitched vertex sits where its partners' interpolation is: (almost) zero length
+        i, j, k = gm.seams.T
+        e = np.concatenate([e, np.stack([i, j], 1), np.stack([i, k], 1)])
+        w = np.concatenate([w, np.full(2 * len(i), 1e-9)])
+    V = gm.n_vertices
+    G = sp.coo_matrix((w, (e[:, 0], e[:, 1])), shape=(V, V)).tocsr()
+    dist = dijkstra(G, directed=False, indices=np.where(thin)[0], min_only=True, limit=rise / cfg.offset_ramp)
+    return np.minimum(eps, cfg.sleeve_thickness + cfg.offset_ramp * dist)
 
 
 # --------------------------------------------------------------------------- the solver

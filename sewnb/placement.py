@@ -45,6 +45,8 @@ class WrapConfig:
     shoulders: bool = True     # fold bodice tops over the shoulders (bend_shoulders)
     ellipse: bool = True       # torso panels go around an ellipse fitted to the body's section (else a circle)
     blend: float = 6.0         # cm: pants blend from the leg wrap to the torso wrap over +-blend around the crotch
+    centre_sleeves: bool = True  # centre each sleeve panel's width on the arm axis before wrapping (_centre_across)
+    armhole_fit: bool = True   # slide and turn each wrapped sleeve along/about its arm onto the bodice's armhole (fit_along_axis)
 
 
 # --------------------------------------------------------------------------- body sections
@@ -430,19 +432,8 @@ def prewrap(gm, body=None, grid=None, cfg: WrapConfig | None = None):
 
             # centre each panel on the leg axis at every height (GarmentCode lays the legs
             # out beside each other, not around the leg)
-            p = gm.x0[m].copy()
             pid = pov[m]
-            k = np.clip(np.digitize(p[:, 1], bins) - 1, 0, len(bins) - 2)
-            for q in np.unique(pid):
-                mq = pid == q
-                lo = np.full(len(bins), np.inf)
-                hi = np.full(len(bins), -np.inf)
-                np.minimum.at(lo, k[mq], p[mq, 0])
-                np.maximum.at(hi, k[mq], p[mq, 0])
-                ok = np.isfinite(lo) & np.isfinite(hi)
-                mid = np.where(ok, 0.5 * (np.where(ok, lo, 0.0) + np.where(ok, hi, 0.0)), 0.0)
-                cen = np.interp(p[mq, 1], 0.5 * (bins[:-1] + bins[1:])[ok[:-1]], mid[:-1][ok[:-1]])
-                p[mq, 0] += sgn * sec.at("leg_x", p[mq, 1]) - cen
+            p = _centre_across(gm.x0[m], pid, gm.x0[m, 1], gm.x0[m, 0], sgn * sec.at("leg_x", gm.x0[m, 1]), ex, bins)
             leg = _wrap(p, pid, normals, leg_axis, ey, ex, leg_r, bins)
             t = np.clip((gm.x0[m, 1] - (sec.crotch - cfg.blend)) / (2 * cfg.blend), 0.0, 1.0)[:, None]
             x[m] = t * x[m] + (1 - t) * leg
@@ -471,12 +462,72 @@ def prewrap(gm, body=None, grid=None, cfg: WrapConfig | None = None):
         def arm_r(s, L=L):
             return np.interp(s, [0.0, 0.5 * L, L], radii[:3]) + cfg.margin
 
-        x[m] = _wrap(gm.x0[m], pov[m], normals, arm_axis, ep, w, arm_r, bins - 50.0)
+        p = gm.x0[m]
+        if cfg.centre_sleeves:  # each panel's width at every s centred on the arm (GarmentCode
+            # may place a sleeve half with its top seam on the arm's line, not its middle)
+            s_arm = (p - sh) @ ep
+            p = _centre_across(p, pov[m], s_arm, (p - sh) @ w, np.zeros(len(p)), w, bins - 50.0)
+        x[m] = _wrap(p, pov[m], normals, arm_axis, ep, w, arm_r, bins - 50.0)
         # the wrap ran about ep, the arm's direction in the panels' plane (so that s and u are
         # in-plane coordinates); turn it about the shoulder onto the arm itself (the A-pose arm
         # points ~7 degrees out of GarmentCode's sleeve plane: 6 cm off at the wrist)
         x[m] = sh + (x[m] - sh) @ _rotation_between(ep, e).T
+        if cfg.armhole_fit:
+            x[m] = _fit_to_partners(gm, x, m, sh, e)
     return dataclasses.replace(gm, x0=x)
+
+
+def fit_along_axis(p, q, origin, e):
+    """The rigid motion about the line ``origin + t e`` (a turn by ``phi`` about it and a slide
+    ``t`` along it) that takes points ``p`` closest to ``q`` in least squares (closed form: the
+    slide is the mean axial offset, the angle that of the 2D Procrustes problem about the axis).
+    Returns ``(R, t)``: a point y maps to ``origin + R (y - origin) + t e``."""
+    P, Q = p - origin, q - origin
+    t = float(np.mean((Q - P) @ e))
+    Pp, Qp = P - np.outer(P @ e, e), Q - np.outer(Q @ e, e)
+    phi = np.arctan2(float(np.einsum("ij,ij->i", np.cross(Pp, Qp), e[None]).sum()), float((Pp * Qp).sum()))
+    K = np.array([[0.0, -e[2], e[1]], [e[2], 0.0, -e[0]], [-e[1], e[0], 0.0]])
+    R = np.eye(3) + np.sin(phi) * K + (1.0 - np.cos(phi)) * K @ K
+    return R, t
+
+
+def _fit_to_partners(gm, x, m, origin, e):
+    """Positions of the vertices ``m`` (one arm's panels) moved along and about the arm axis so
+    that their stitches to the rest of the garment (the armhole) are as short as possible. The
+    sleeve is wrapped where GarmentCode placed it along the arm, the bodice where the torso wrap
+    and the shoulder lift put it: their armhole seams started 5-15 cm apart."""
+    if not len(gm.seams):
+        return x[m]
+    i, j, k = gm.seams.T
+    tt = gm.seam_t
+    partner = (1 - tt)[:, None] * x[j] + tt[:, None] * x[k]
+    a = m[i] & ~m[j] & ~m[k]          # the arm's vertex i stitched to the rest
+    b = ~m[i] & m[j] & m[k]           # the rest's vertex i stitched to the arm
+    if a.sum() + b.sum() < 3:
+        return x[m]
+    p = np.concatenate([x[i[a]], partner[b]])
+    q = np.concatenate([partner[a], x[i[b]]])
+    R, t = fit_along_axis(p, q, origin, e)
+    return origin + (x[m] - origin) @ R.T + t * e
+
+
+def _centre_across(p, pid, s, u, target, w, bins):
+    """``p`` with each panel shifted along ``w`` at every height so that the middle of its
+    extent in the lateral coordinate ``u`` (per bin of the axial coordinate ``s``, interpolated
+    between bins) lies at ``target``."""
+    p = p.copy()
+    k = np.clip(np.digitize(s, bins) - 1, 0, len(bins) - 2)
+    centres = 0.5 * (bins[:-1] + bins[1:])
+    for q in np.unique(pid):
+        mq = pid == q
+        lo = np.full(len(bins) - 1, np.inf)
+        hi = np.full(len(bins) - 1, -np.inf)
+        np.minimum.at(lo, k[mq], u[mq])
+        np.maximum.at(hi, k[mq], u[mq])
+        ok = np.isfinite(lo)
+        mid = np.interp(s[mq], centres[ok], 0.5 * (lo[ok] + hi[ok]))
+        p[mq] += (target[mq] - mid)[:, None] * w
+    return p
 
 
 def _rotation_between(a, b) -> np.ndarray:

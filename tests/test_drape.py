@@ -300,5 +300,25 @@ def test_sleeves_and_cuffs_get_the_thin_contact_offset():
     eps = D.contact_offsets(gm, cfg)
     want = {"left_sleeve_f": 0.5, "right_cuff": 0.5, "pant_l_cuff_f": 1.5, "front": 1.5}
     for i, n in enumerate(gm.panel_names):
-        assert np.all(eps[gm.panel_of_vertex == i] == want[n])
+        assert np.all(eps[gm.panel_of_vertex == i] == want[n])  # nothing stitched: no ramp
     assert np.array_equal(D.ClothSolver(gm, FAR, cfg).eps, eps)
+
+
+def test_contact_offset_ramps_up_from_a_stitched_sleeve():
+    """Both sides of the armhole seam get the sleeve's offset; it then rises by offset_ramp per
+    cm of cloth (rest lengths) to the thickness, so the collision holds no seam open."""
+    pat = Pattern("p", {"left_sleeve_f": rect("left_sleeve_f", 10, 10, T=(0, 100, 0)),
+                        "front": rect("front", 20, 10, T=(10, 100, 0))},
+                  [Stitch(("left_sleeve_f", 1), ("front", 3))])
+    gm = pm.garment_mesh(pat, 2.0)
+    cfg = D.DrapeConfig(thickness=1.5, sleeve_thickness=0.5, offset_ramp=0.25)
+    eps = D.contact_offsets(gm, cfg)
+    front = gm.panel_of_vertex == gm.panel_names.index("front")
+    u = gm.rest2d[front, 0] - gm.rest2d[front, 0].min()  # cm from the stitched edge
+    assert np.all(eps[~front] == 0.5)
+    assert np.all(eps[front][u < 1e-9] == pytest.approx(0.5))
+    # graph distance >= the straight distance, and at most ~ a zigzag longer
+    assert np.all(eps[front] >= np.minimum(1.5, 0.5 + 0.25 * u) - 1e-9)
+    assert np.all(eps[front] <= np.minimum(1.5, 0.5 + 0.25 * 1.2 * u + 0.25) + 1e-9)
+    assert np.all(eps[front][u > 6.0] == 1.5)
+    assert np.array_equal(D.contact_offsets(gm, D.DrapeConfig(offset_ramp=0.0)), np.where(front, 1.5, 0.5))

@@ -146,3 +146,52 @@ def test_sleeves_are_wrapped_around_the_arm_itself(grid):
         r = sec - sh
         r = np.linalg.norm(r - (r @ e)[:, None] * e, axis=1)
         assert r.max() - r.min() < 1.0, lo  # coaxial with the arm (unturned: 4.4 and 6.8 cm spread, partly inside it)
+
+
+def test_fit_along_axis_recovers_a_turn_and_slide_about_the_axis():
+    rng = np.random.default_rng(3)
+    origin, e = np.array([18.0, 134.0, -3.0]), np.array([0.6, -0.8, 0.0])
+    p = origin + rng.normal(0, 6, (40, 3))
+    K = np.array([[0.0, -e[2], e[1]], [e[2], 0.0, -e[0]], [-e[1], e[0], 0.0]])
+    phi = 0.4
+    R = np.eye(3) + np.sin(phi) * K + (1 - np.cos(phi)) * K @ K
+    q = origin + (p - origin) @ R.T + 3.5 * e
+    R2, t = P.fit_along_axis(p, q, origin, e)
+    assert t == pytest.approx(3.5) and np.allclose(R2, R)
+    # noise: still the least-squares motion (no nearby turn or slide does better)
+    qn = q + rng.normal(0, 0.5, q.shape)
+    R3, t3 = P.fit_along_axis(p, qn, origin, e)
+    best = ((origin + (p - origin) @ R3.T + t3 * e - qn) ** 2).sum()
+    for dphi, dt in ((0.02, 0), (-0.02, 0), (0, 0.1), (0, -0.1)):
+        Rd = R3 @ (np.eye(3) + np.sin(dphi) * K + (1 - np.cos(dphi)) * K @ K)
+        assert ((origin + (p - origin) @ Rd.T + (t3 + dt) * e - qn) ** 2).sum() > best
+
+
+def test_sleeve_halves_are_centred_on_the_arm(grid):
+    """A real GarmentCode sleeve (rand_0VETSMXGD4) lies with its top seam on the arm's line:
+    wrapped as placed, front and back halves both went under the arm and crossed (706 cloth
+    edges through a triangle); centred on the axis first, each covers its own side (26 left,
+    where the two halves meet at the cap)."""
+    from sewnb.config import shared_data_dir
+    from sewnb.dsr import self_intersections
+    from sewnb.pattern import load_pattern
+
+    d = shared_data_dir()
+    f = None if d is None else d / "gcd_samples" / "rand_0VETSMXGD4" / "rand_0VETSMXGD4_specification.json"
+    if f is None or not f.exists():
+        pytest.skip("shared/data is absent")
+    pat = load_pattern(f)
+    keep = ("left_sleeve_f", "left_sleeve_b")
+    sub = Pattern("sleeve", {k: pat.panels[k] for k in keep},
+                  [s for s in pat.stitches if s.a[0] in keep and s.b[0] in keep])
+    gm = pm.garment_mesh(sub, 2.0)
+    body = B.load_body()
+    sh = P.arm_chain(body)[0]
+    front = gm.panel_of_vertex == gm.panel_names.index("left_sleeve_f")
+    counts = {}
+    for centre in (True, False):
+        x = P.prewrap(gm, body, grid, P.WrapConfig(centre_sleeves=centre, armhole_fit=False)).x0
+        counts[centre] = self_intersections(x, gm.faces)
+        if centre:
+            assert np.median(x[front, 2]) > sh[2] + 2.0 > sh[2] - 2.0 > np.median(x[~front, 2])
+    assert counts[False] > 500 and counts[True] < 50, counts
