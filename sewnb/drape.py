@@ -345,24 +345,13 @@ class ClothSolver:
         if hit.any():
             nh = n[hit] / np.maximum(np.linalg.norm(n[hit], axis=1, keepdims=True), 1e-9)
             pen = np.maximum(eps[hit] - d[hit], 0.0)
-            xh = self._onto_offset(x[hit] + pen[:, None] * nh, eps[hit])
+            xh = x[hit] + pen[:, None] * nh
             dx = xh - x_start[hit]
             tang = dx - (dx * nh).sum(1, keepdims=True) * nh
             tl = np.linalg.norm(tang, axis=1)
             scale = np.where(tl <= mu * pen, 1.0, mu * pen / np.maximum(tl, 1e-12))
             x[hit] = xh - scale[:, None] * tang
         return x, hit
-
-    def _onto_offset(self, x, eps, steps: int = 2):
-        """``steps`` more projections of points ``x`` along the SDF gradient onto the level set
-        ``d = eps``. One step from deep inside a curved part of the body lands off it (up to
-        1.8 cm outside the offset at a shoulder): that vertex then fell back and was thrown out
-        again every third frame, a contact limit cycle that kept garments from ever being static."""
-        for _ in range(steps):
-            d, n = self.grid.query(x)
-            n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-9)
-            x = x + (eps - d)[:, None] * n
-        return x
 
     def _ring2(self):
         """Sparse (V, V) pattern of vertex pairs at most 2 edges apart (mesh edges and seam rows)."""

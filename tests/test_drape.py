@@ -322,26 +322,3 @@ def test_contact_offset_ramps_up_from_a_stitched_sleeve():
     assert np.all(eps[front] <= np.minimum(1.5, 0.5 + 0.25 * 1.2 * u + 0.25) + 1e-9)
     assert np.all(eps[front][u > 6.0] == 1.5)
     assert np.array_equal(D.contact_offsets(gm, D.DrapeConfig(offset_ramp=0.0)), np.where(front, 1.5, 0.5))
-
-
-def test_contact_projection_lands_on_the_offset():
-    """From deep inside the body one step along the SDF gradient lands off the offset (a vertex
-    at a shoulder bounced in a 3-frame cycle and the garment was never static); _onto_offset's
-    two more steps put it on the level set d = eps."""
-    gm = pm.garment_mesh(Pattern("p", {"a": rect("a", 10, 10, T=(0, 100, 20))}, []), 2.0)
-    solver = D.ClothSolver(gm, B.load_body().grid(2.0), D.DrapeConfig())
-    g = solver.grid
-    rng = np.random.default_rng(0)
-    p = np.stack([rng.uniform(-30, 30, 4000), rng.uniform(60, 160, 4000), rng.uniform(-15, 15, 4000)], 1)
-    d = g.query(p, with_grad=False)
-    p = p[(d < -1.0) & (d > -5.0)]
-    eps = np.full(len(p), 1.5)
-    d, n = g.query(p)
-    n = n / np.linalg.norm(n, axis=1, keepdims=True)
-    one = p + (eps - d)[:, None] * n
-    err_one = np.abs(g.query(one, with_grad=False) - eps)
-    err = np.abs(g.query(solver._onto_offset(one, eps), with_grad=False) - eps)
-    # 644 points: one step 0.77 cm off at the 90th percentile (11 cm at worst, across a limb);
-    # three steps 0.009 cm (a few points near the medial axis stay off)
-    assert len(p) > 200 and np.percentile(err_one, 90) > 0.5
-    assert np.percentile(err, 90) < 0.05 and err.mean() < 0.1 * err_one.mean()
