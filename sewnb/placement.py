@@ -19,7 +19,11 @@ closed and never have to cross the body:
   area of the body's cross-section (arms: the round cones; legs: sections of the SDF grid);
 * the torso instead uses an ellipse, half-axes the section's half-width and half-depth plus
   ``margin``, scaled up until its perimeter is the girth (``WrapConfig.ellipse``; a torso is
-  wider than deep, so the circle of its area cut into the body at the sides).
+  wider than deep, so the circle of its area cut into the body at the sides);
+* sleeves and pant legs are first centred on their limb's axis at every height (GarmentCode lays
+  a sleeve half with its top seam on the arm's line, and the legs beside each other), and a wrapped
+  sleeve is then slid along and turned about its arm onto the bodice's armhole
+  (:func:`fit_along_axis`).
 
 Torso and leg axes come from cross-sections of the body's SDF grid (centre of the inside
 cells); arm axes from the parametric body's shoulder-wrist chain (``FIT_MEAN_ALL`` for a mesh
