@@ -176,14 +176,15 @@ def contact_offsets(gm, cfg: "DrapeConfig") -> np.ndarray:
     collision held the torso side 1 cm farther out than the sleeve side, an open seam."""
     from scipy.sparse.csgraph import dijkstra
 
-    names = [n.lower() for n in gm.panel_names]
-    sleeve = np.array([("sleeve" in n or "cuff" in n) and "pant" not in n for n in names], bool)
+    from .placement import is_sleeve_name
+
+    sleeve = np.array([is_sleeve_name(n) for n in gm.panel_names], bool)
     thin = sleeve[gm.panel_of_vertex]
     eps = np.where(thin, cfg.sleeve_thickness, cfg.thickness)
     rise = cfg.thickness - cfg.sleeve_thickness
     if not thin.any() or thin.all() or rise <= 0 or cfg.offset_ramp <= 0:
         return eps
-    e = np.concatenate([gm.faces[:, [0, 1]], gm.faces[:, [1, 2]], gm.faces[:, [2, 0]]])
+    e = gm.edges()
     w = np.linalg.norm(gm.rest2d[e[:, 0]] - gm.rest2d[e[:, 1]], axis=1)
     if len(gm.seams):  # a stitched vertex sits where its partners' interpolation is: (almost) zero length
         i, j, k = gm.seams.T

@@ -131,6 +131,12 @@ def panel_frame(gm, i):
     return idx, M.T, n
 
 
+def is_sleeve_name(name: str) -> bool:
+    """GarmentCode's sleeve and cuff panels by name (pants cuffs excluded)."""
+    nm = name.lower()
+    return ("sleeve" in nm or "cuff" in nm) and "pant" not in nm
+
+
 def panel_parts(gm, cfg: WrapConfig | None = None) -> list[str]:
     """Body part of every panel of ``gm`` (see the module docstring)."""
     cfg = cfg or WrapConfig()
@@ -142,7 +148,7 @@ def panel_parts(gm, cfg: WrapConfig | None = None) -> list[str]:
         rot = np.degrees(np.arctan2(M[1, 0], M[0, 0]))  # in-plane rotation of the panel's x axis
         if "hood" in nm or c[1] > cfg.neck_y:
             parts.append("flat")
-        elif ("sleeve" in nm or "cuff" in nm) and "pant" not in nm and c[1] > 85:
+        elif is_sleeve_name(name) and c[1] > 85:
             parts.append("arm_l" if c[0] > 0 else "arm_r")
         elif abs(abs(rot) - 0) > 10 and abs(abs(rot) - 180) > 10 and abs(c[0]) > 12 and c[1] > 95:
             parts.append("arm_l" if c[0] > 0 else "arm_r")
@@ -490,7 +496,7 @@ def fit_along_axis(p, q, origin, e):
     t = float(np.mean((Q - P) @ e))
     Pp, Qp = P - np.outer(P @ e, e), Q - np.outer(Q @ e, e)
     phi = np.arctan2(float(np.einsum("ij,ij->i", np.cross(Pp, Qp), e[None]).sum()), float((Pp * Qp).sum()))
-    K = np.array([[0.0, -e[2], e[1]], [e[2], 0.0, -e[0]], [-e[1], e[0], 0.0]])
+    K = _skew(e)
     R = np.eye(3) + np.sin(phi) * K + (1.0 - np.cos(phi)) * K @ K
     return R, t
 
@@ -539,5 +545,10 @@ def _rotation_between(a, b) -> np.ndarray:
     v, c = np.cross(a, b), float(np.dot(a, b))
     if np.linalg.norm(v) < 1e-12:
         return np.eye(3)
-    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    K = _skew(v)
     return np.eye(3) + K + K @ K / (1.0 + c)
+
+
+def _skew(v) -> np.ndarray:
+    """The cross-product matrix ``[v]x`` (``[v]x y = v x y``)."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
