@@ -87,6 +87,7 @@ class DrapeConfig:
     static_move: float = 0.03  # cm per 1/30 s (GarmentCodeData: per frame), scaled by dt
     static_fraction: float = 0.015
     static_frames: int = 3
+    edge_contact: float = -1.0  # cm: cloth edges whose midpoint/quarter points are closer than this to the body (both ends outside it) are pushed out whole (<0: off)
     collision_penalty: float = 1.0e5  # k_c of the differentiable energy
 
 
@@ -354,12 +355,52 @@ class ClothSolver:
             x[hit] = xh - scale[:, None] * tang
         return x, hit
 
+    def edge_contact(self, x):
+        """Edge-body contact: an edge with both ends outside the body one of whose points at
+        t = 1/4, 1/2, 3/4 (those the DSR's crossing test samples) comes closer than
+        ``edge_contact`` to it (a cloth edge spanning a limb thinner than the mesh, or cutting a
+        corner of the body; vertex contacts never see these) is moved out rigidly along the
+        normal at its deepest point by the penetration there; a vertex of several such edges
+        takes their mean. A point can only reach if ``max(d_a - t|ab|, d_b - (1-t)|ab|) <
+        edge_contact`` (the SDF is 1-Lipschitz), so only those are queried."""
+        m = self.cfg.edge_contact
+        e = self.edges()
+        dv = self.grid.query(x, with_grad=False)
+        e = e[(dv[e[:, 0]] >= 0) & (dv[e[:, 1]] >= 0)]
+        da, db = dv[e[:, 0]], dv[e[:, 1]]
+        a, b = x[e[:, 0]], x[e[:, 1]]
+        ln = np.linalg.norm(b - a, axis=1)
+        pen, nrm = np.zeros(len(e)), np.zeros((len(e), 3))
+        for t in (0.25, 0.5, 0.75):
+            near = np.flatnonzero(np.maximum(da - t * ln, db - (1 - t) * ln) < m)
+            if not len(near):
+                continue
+            d, n = self.grid.query(a[near] + t * (b[near] - a[near]))
+            deeper = m - d > pen[near]
+            pen[near[deeper]], nrm[near[deeper]] = (m - d)[deeper], n[deeper]
+        hit = pen > 0
+        if not hit.any():
+            return x
+        e, pen, n = e[hit], pen[hit], nrm[hit]
+        push = pen[:, None] * n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-9)
+        dx = np.zeros_like(x)
+        np.add.at(dx, e[:, 0], push)
+        np.add.at(dx, e[:, 1], push)
+        cnt = np.bincount(e.reshape(-1), minlength=len(x))[:, None]
+        return x + dx / np.maximum(cnt, 1)
+
+    def edges(self) -> np.ndarray:
+        """(E, 2) unique mesh edges of the simulated (welded) vertices."""
+        if getattr(self, "_edges", None) is None:
+            F = self.F
+            self._edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), 1), axis=0)
+        return self._edges
+
     def _ring2(self):
         """Sparse (V, V) pattern of vertex pairs at most 2 edges apart (mesh edges and seam rows)."""
         if getattr(self, "_r2", None) is None:
             V = self.n
-            e = self.F
-            e = np.unique(np.sort(np.concatenate([e[:, [0, 1]], e[:, [1, 2]], e[:, [2, 0]]]), 1), axis=0)
+            e = self.edges()
             if len(self.seams):
                 i, j, k = self.seams.T
                 e = np.concatenate([e, np.stack([i, j], 1), np.stack([i, k], 1)])
@@ -483,6 +524,8 @@ class ClothSolver:
                     xn = S.self_repel(xn)
                 keep = xn[free]
                 xn, hit = S._collide(xn, x, d_start, mu)
+                if c.edge_contact >= 0 and not closing:
+                    xn = S.edge_contact(xn)
                 xn[free] = keep  # blocked by a shoulder: they pass through it
             if not np.isfinite(xn).all() or np.abs(xn).max() > 1e4:
                 bar.close()

@@ -8,7 +8,10 @@ pierce non-adjacent cloth triangles - counts at its ~1 cm triangulation. Edge co
 ``300 (1/h)^2``; a point counts as inside the body below ``max(0.1, h^2 / 40)`` cm (the sag of an
 h-cm chord on a 5 cm limb). sewnb adds ``seams_open`` (a seam gap above 1 cm after the solve: the drape welds
 stitched vertex pairs only once they are within ``DrapeConfig.weld_distance``, every other seam
-stays a stiff constraint, so an open seam is a failure, not a weld artefact).
+stays a stiff constraint, so an open seam is a failure, not a weld artefact) and ``slid_off`` (the
+garment's mean height dropped more than ``Thresholds.drop`` cm from where it was placed: with no
+floor, a garment that slides off the body falls until the frame budget or its attachment springs
+stop it, and may end static, uncrossed and closed - a success by every other test).
 Every kind is reported separately; a sample succeeds only if it has none.
 """
 from __future__ import annotations
@@ -18,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-KINDS = ("build", "diverged", "not_static", "body_penetration", "self_intersection", "seams_open")
+KINDS = ("build", "diverged", "not_static", "body_penetration", "self_intersection", "seams_open", "slid_off")
 
 
 @dataclass
@@ -28,6 +31,8 @@ class Thresholds:
     self_edges_1cm: float = 300.0
     seam_gap: float = 1.0       # cm
     inside_tol_1cm: float = 0.1  # cm below the body surface counts as inside (at 1 cm)
+    drop: float = 15.0          # cm of mean height lost since placement (the shoulder lift is at most 10)
+    contact_distance: float = 2.0  # cm: vertices this close to the body count as touching it (reported)
 
     @property
     def inside_tol(self) -> float:
@@ -105,6 +110,10 @@ def check(gm, result, sdf_grid, th: Thresholds | None = None) -> dict:
         kinds.append("self_intersection")
     if result.seam_gap_max > th.seam_gap:
         kinds.append("seams_open")
+    row["drop_cm"] = round(float(np.mean(gm.x0[:, 1]) - np.mean(result.x[:, 1])), 2)
+    row["contact"] = round(float(np.mean(sdf_grid.query(result.x, with_grad=False) < th.contact_distance)), 4)
+    if row["drop_cm"] > th.drop:
+        kinds.append("slid_off")
     row["failures"] = kinds
     return row
 

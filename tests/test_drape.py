@@ -142,6 +142,21 @@ def test_penetrating_and_self_intersecting_garments_fail():
     assert dsr.self_intersections(*pm.garment_mesh(Pattern("y", {"s1": s1}, []), 2.0).x0[None], gm2.faces[:0]) == 0
 
 
+def test_a_garment_that_fell_off_the_body_fails_as_slid_off():
+    """No floor: a top that slides off falls, and may end static, closed and uncrossed."""
+    b = B.Body()
+    grid = b.grid(2.0)
+    top = rect("top", 40, 20, T=(-20, 120, 30))
+    gm = pm.garment_mesh(Pattern("p", {"top": top}, []), 2.0)
+    for fall, failed in ((60.0, True), (5.0, False)):
+        x = gm.x0 - np.array([0.0, fall, 0.0])
+        res = D.DrapeResult(x, 300, True, False, 0.0, 0.0, 0.0, [], np.zeros(gm.n_vertices, bool))
+        row = dsr.check(gm, res, grid)
+        assert row["drop_cm"] == pytest.approx(fall)
+        assert ("slid_off" in row["failures"]) is failed
+        assert dsr.summarize([row])["fail_slid_off"] == int(failed)
+
+
 def test_implicit_gradient_matches_finite_differences():
     torch.set_default_dtype(torch.float32)
     gm = hanging_square(h=6.0, size=12, angle=-60.0)
@@ -322,3 +337,30 @@ def test_contact_offset_ramps_up_from_a_stitched_sleeve():
     assert np.all(eps[front] <= np.minimum(1.5, 0.5 + 0.25 * 1.2 * u + 0.25) + 1e-9)
     assert np.all(eps[front][u > 6.0] == 1.5)
     assert np.array_equal(D.contact_offsets(gm, D.DrapeConfig(offset_ramp=0.0)), np.where(front, 1.5, 0.5))
+
+
+def test_edge_contact_lifts_cloth_edges_off_a_limb_thinner_than_the_mesh():
+    """A 0.4 cm rod under a 2 cm mesh passes between the vertices: vertex contacts alone never
+    see it; edge contact moves the edges that span it out."""
+    lo, h = np.array([-15.0, 95.0, -15.0]), 0.25
+    n = np.array([121, 41, 121])
+    ax = [lo[i] + h * np.arange(n[i]) for i in range(3)]
+    P = np.stack(np.meshgrid(*ax, indexing="ij"), -1)
+    rod = B.SDFGrid(np.hypot(P[..., 1] - 100.0, P[..., 2] - 1.23) - 0.4, lo, h)
+    sheet = rect("sheet", 20, 20, T=(-10, 100.0, 10), R=(-90, 0, 0))
+    gm = pm.garment_mesh(Pattern("s", {"sheet": sheet}, []), 2.0)
+    x = gm.x0 + np.array([0.0, 0.05, 0.0])
+    assert np.ptp(x[:, 1]) < 1e-6
+    before = dsr.body_crossings(x, gm.faces, rod, 0.0)
+    assert before > 0
+    kw = dict(thickness=0.1, sleeve_thickness=0.1, body_closing=0.0)
+    off = D.ClothSolver(gm, rod, D.DrapeConfig(**kw))
+    on = D.ClothSolver(gm, rod, D.DrapeConfig(edge_contact=0.05, **kw))
+    y_off, y_on = x.copy(), x.copy()
+    for _ in range(10):
+        y_off = off._collide(y_off, y_off)[0]
+        y_on = on.edge_contact(on._collide(y_on, y_on)[0])
+    assert dsr.body_crossings(y_off, gm.faces, rod, 0.0) == before  # vertices were never inside
+    assert dsr.body_crossings(y_on, gm.faces, rod, 0.0) == 0
+    far = np.abs(x[:, 2] - 1.23) > 4.0
+    assert np.abs(y_on[far] - x[far]).max() == 0.0  # edges away from the rod are untouched

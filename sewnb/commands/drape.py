@@ -106,11 +106,12 @@ def run(args) -> int:
               "frames": r.get("frames", 0), "seconds": r.get("seconds", 0.0),
               "body_edges": r.get("body_edges", -1), "self_edges": r.get("self_edges", -1),
               "seam_gap": round(float(r.get("seam_gap_max", float("nan"))), 3),
+              "drop_cm": r.get("drop_cm", float("nan")), "contact": r.get("contact", float("nan")),
               "failures": ",".join(r.get("failures", [])) or "-"} for r in rows]
     s = summarize(rows)
     if not args.quiet:
         emit(table, title=f"drape: {args.data}")
     emit([{"metric": k, "value": v} for k, v in s.items()], title="draping success rate (DSR)",
          json_path=args.json, key="metric",
-         extra={f"sample/{t['name']}/{k}": t[k] for t in table for k in ("failures", "seconds")})
+         extra={f"sample/{t['name']}/{k}": t[k] for t in table for k in ("failures", "seconds", "drop_cm", "contact", "body_edges", "self_edges", "frames")})
     return 0
