@@ -46,6 +46,7 @@ class WrapConfig:
     neck_y: float = 146.0      # cm: panels centred above this stay flat (hoods)
     chest_y: float = 115.0     # cm: above this the torso wrap radius does not shrink upwards
     lift: bool = True          # lift the garment so that bodice shoulder seams lie above the body
+    max_lift: float = 10.0     # cm, the most it is lifted
     shoulders: bool = True     # fold bodice tops over the shoulders (bend_shoulders)
     ellipse: bool = True       # torso panels go around an ellipse fitted to the body's section (else a circle)
     blend: float = 6.0         # cm: pants blend from the leg wrap to the torso wrap over +-blend around the crotch
@@ -424,7 +425,7 @@ def prewrap(gm, body=None, grid=None, cfg: WrapConfig | None = None):
     if cfg.shoulders or cfg.lift:
         bodice = [i for i, pt in enumerate(parts) if pt == "torso" and x[pov == i, 1].min() < 125.0
                   and x[pov == i, 1].max() > 125.0]
-        x = bend_shoulders(x, pov, bodice, grid, sec, bend=cfg.shoulders)
+        x = bend_shoulders(x, pov, bodice, grid, sec, max_lift=cfg.max_lift if cfg.lift else 0.0, bend=cfg.shoulders)
     pants = part_v == "pants"
     if pants.any():
         for sgn in (1.0, -1.0):
