@@ -50,6 +50,7 @@ import scipy.sparse.linalg as spla
 import torch
 
 from .errors import SewnbError
+from .panel_mesh import mesh_edges
 
 
 class DrapeDiverged(SewnbError):
@@ -392,8 +393,7 @@ class ClothSolver:
     def edges(self) -> np.ndarray:
         """(E, 2) unique mesh edges of the simulated (welded) vertices."""
         if getattr(self, "_edges", None) is None:
-            F = self.F
-            self._edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), 1), axis=0)
+            self._edges = mesh_edges(self.F)
         return self._edges
 
     def _ring2(self):

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .panel_mesh import mesh_edges
+
 KINDS = ("build", "diverged", "not_static", "body_penetration", "self_intersection", "seams_open", "slid_off")
 
 
@@ -46,11 +48,6 @@ class Thresholds:
     @property
     def self_edges(self) -> float:
         return self.self_edges_1cm / self.resolution**2
-
-
-def mesh_edges(faces: np.ndarray) -> np.ndarray:
-    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    return np.unique(np.sort(e, 1), axis=0)
 
 
 def body_crossings(v: np.ndarray, faces: np.ndarray, sdf_grid, tol: float = 0.1) -> int:

@@ -24,6 +24,12 @@ from .errors import PatternError
 ATTACH_LABELS = ("lower_interface", "strapless_top")
 
 
+def mesh_edges(faces: np.ndarray) -> np.ndarray:
+    """Unique undirected edges (E, 2) of a triangle list (F, 3), each as (low, high)."""
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    return np.unique(np.sort(e, 1), axis=0)
+
+
 @dataclass
 class PanelMesh:
     """A panel's 2D mesh: ``vertices`` (n, 2) cm in the panel frame, ``faces`` (m, 3) oriented
@@ -56,8 +62,7 @@ class GarmentMesh:
 
     def edges(self) -> np.ndarray:
         """Unique undirected mesh edges (E, 2)."""
-        e = np.concatenate([self.faces[:, [0, 1]], self.faces[:, [1, 2]], self.faces[:, [2, 0]]])
-        return np.unique(np.sort(e, 1), axis=0)
+        return mesh_edges(self.faces)
 
     def weld_map(self) -> np.ndarray:
         """(V,) representative vertex of each seam-welded group (pairs with t in {0, 1})."""
