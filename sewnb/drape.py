@@ -31,7 +31,10 @@ By default (``prewrap``) the flat panels are first wrapped around the body
 
 Solver: projective dynamics (Liu et al. 2013) with implicit Euler frames: per frame a few
 local (polar projections) / global (one prefactored sparse solve per axis) iterations, then
-collision projection ``x <- x + (eps - d) n`` with friction. A frame counts as static when
+collision projection ``x <- x + (eps - d) n`` with friction. Once the seams have closed the
+body's support also enters the global solves as per-vertex contact forces accumulated from the
+projections (:meth:`ClothSolver._contact_forces`), so it holds up the cloth that hangs from the
+contacts, and the friction cone is that of the force a contact carries. A frame counts as static when
 fewer than 1.5 % of vertices move more than 0.03 cm (GarmentCodeData's criterion).
 
 Gradients w.r.t. the rest 2D vertices: the drape's end state is an equilibrium of the torch
@@ -88,6 +91,8 @@ class DrapeConfig:
     static_move: float = 0.03  # cm per 1/30 s (GarmentCodeData: per frame), scaled by dt
     static_fraction: float = 0.015
     static_frames: int = 3
+    contact_forces: bool = True   # the body's support enters the global step as accumulated contact forces (ClothSolver._contact_forces)
+    contact_release: float = 1.0  # cm beyond its offset at which a vertex's contact force is dropped
     edge_contact: float = -1.0  # cm: cloth edges whose midpoint/quarter points are closer than this to the body (both ends outside it) are pushed out whole (<0: off)
     collision_penalty: float = 1.0e5  # k_c of the differentiable energy
 
@@ -321,7 +326,7 @@ class ClothSolver:
         contrib = self._wB[:, :, None, 0] * R[:, None, :, 0] + self._wB[:, :, None, 1] * R[:, None, :, 1]  # (T,3v,3k)
         return self._scatter @ contrib.reshape(-1, 3)
 
-    def _collide(self, x, x_start, d_start=None, friction=None, rows=None):
+    def _collide(self, x, x_start, d_start=None, friction=None, rows=None, load=None):
         """Collision response: displacement capped at ``max_step`` per frame; a vertex that
         came from farther than its offset ``eps`` + ``ccd_margin`` and crossed the surface during the
         frame goes back along its path to the crossing (continuous collision, no tunnelling
@@ -330,7 +335,9 @@ class ClothSolver:
         the offset are only projected, so they can slide: rewinding them too (``ccd_margin =
         0``) sent a resting vertex pulled into the body back to where it started, every frame,
         pinning it while its neighbours moved on (edges stretched to several times their length).
-        ``rows``: the simulated vertices that ``x`` holds (default all), for their offsets."""
+        ``rows``: the simulated vertices that ``x`` holds (default all), for their offsets.
+        ``load``: (V,) cm added to the penetration in the friction cone (the displacement per frame
+        that the friction of a contact's accumulated normal force can cancel, :meth:`_contact_forces`)."""
         c = self.cfg
         mu = c.friction if friction is None else friction
         eps = self.eps if rows is None else self.eps[rows]
@@ -352,9 +359,38 @@ class ClothSolver:
             dx = xh - x_start[hit]
             tang = dx - (dx * nh).sum(1, keepdims=True) * nh
             tl = np.linalg.norm(tang, axis=1)
-            scale = np.where(tl <= mu * pen, 1.0, mu * pen / np.maximum(tl, 1e-12))
+            cone = mu * pen if load is None else mu * pen + load[hit]
+            scale = np.where(tl <= cone, 1.0, cone / np.maximum(tl, 1e-12))
             x[hit] = xh - scale[:, None] * tang
         return x, hit
+
+    def _contact_forces(self, r, xs, p, hit, mu):
+        """Accumulated contact forces: an integral controller on the collision projection.
+        A post-projection alone moves the contact vertices out and leaves the global step's
+        centre of mass at the inertial target's: the body's support never reaches the rest of
+        the cloth, which falls away from what rests on the body (strained 5-20x at the
+        shoulders of a hanging top). Each iteration, for a vertex near the body (within its
+        offset + ``contact_release`` at the solve's result ``xs``), its normal force grows by ``m /
+        dt^2 (eps - d)`` (shrinks where it is outside the offset) and its tangential force by ``m /
+        dt^2`` times the friction correction the projection ``p`` gave it; ``r`` enters the next
+        global solves' right-hand side and is kept in the friction cone: ``r . n >= 0`` and ``|r_t| <= mu r . n``
+        (kinetic friction when it is at the cone; no positional stick, so sliding is not
+        throttled). Vertices that have left the body drop theirs. Returns ``r`` and the friction
+        budget in cm per frame, ``(mu r_n - |r_t|) dt^2 / m``, for the next projection."""
+        c = self.cfg
+        w = self.mass / c.dt**2
+        d, n = self.grid.query(xs)
+        n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-9)
+        near = d < self.eps + c.contact_release
+        dp = p - xs
+        dt_ = np.where(hit[:, None], dp - (dp * n).sum(1, keepdims=True) * n, 0.0)
+        rn = np.where(near, np.maximum((r * n).sum(1) + w * (self.eps - d), 0.0), 0.0)
+        rt = np.where(near[:, None], r - (r * n).sum(1, keepdims=True) * n + w[:, None] * dt_, 0.0)
+        tl = np.linalg.norm(rt, axis=1)
+        rt *= np.minimum(1.0, mu * rn / np.maximum(tl, 1e-12))[:, None]
+        r = rn[:, None] * n + rt
+        budget = np.maximum(mu * rn - np.linalg.norm(rt, axis=1), 0.0) / w
+        return r, budget
 
     def edge_contact(self, x):
         """Edge-body contact: an edge with both ends outside the body one of whose points at
@@ -491,6 +527,8 @@ class ClothSolver:
         hist, static_run, static = [], 0, False
         frames = 0
         hit = np.zeros(len(x), bool)
+        r = np.zeros_like(x)  # accumulated contact forces (contact_forces)
+        budget = np.zeros(len(x))
         bar = tqdm(total=c.max_frames, disable=not progress, desc="drape", leave=False)
         for frame in range(c.max_frames):
             frames = frame + 1
@@ -498,6 +536,7 @@ class ClothSolver:
                 W = S.welded_with(S.unpool(x), c.weld_distance)
                 if W is not S:
                     x, v, y_att = (W.pool(S.unpool(a)) for a in (x, v, y_att))
+                    r, budget = np.zeros_like(x), np.zeros(len(x))
                     S = W
                     gap0 = np.zeros((S.A.shape[0], 3))
                     mh = (S.mass / c.dt**2)[:, None]
@@ -519,11 +558,17 @@ class ClothSolver:
                 att = xn.copy()
                 att[:, 1] = y_att
                 rhs = rhs_fixed + S._rhs_stretch(xn) + S._rhs_bend(xn) + S.att[:, None] * att
-                xn = solve(rhs)
+                forces = c.contact_forces and not closing
+                xn = solve(rhs + r) if forces else solve(rhs)
                 if c.self_distance > 0:
                     xn = S.self_repel(xn)
                 keep = xn[free]
-                xn, hit = S._collide(xn, x, d_start, mu)
+                xs = xn
+                xn, hit = S._collide(xn, x, d_start, mu, load=budget if forces else None)
+                if forces:
+                    hit[free] = False
+                    r, budget = S._contact_forces(r, xs, xn, hit, mu)
+                    r[free], budget[free] = 0.0, 0.0
                 if c.edge_contact >= 0 and not closing:
                     xn = S.edge_contact(xn)
                 xn[free] = keep  # blocked by a shoulder: they pass through it

@@ -1,4 +1,5 @@
 """Panel meshes, the drape solver, its implicit gradient, and the DSR failure checks."""
+import dataclasses
 import json
 
 import numpy as np
@@ -364,3 +365,40 @@ def test_edge_contact_lifts_cloth_edges_off_a_limb_thinner_than_the_mesh():
     assert dsr.body_crossings(y_on, gm.faces, rod, 0.0) == 0
     far = np.abs(x[:, 2] - 1.23) > 4.0
     assert np.abs(y_on[far] - x[far]).max() == 0.0  # edges away from the rod are untouched
+
+
+def strip_over_bar(front, back, width=16.0, r=3.0, h=2.0):
+    """A strip hung over a horizontal bar of radius ``r`` (axis x, at y = 110, z = 0): ``front``
+    cm of it hang at +z, ``back`` at -z (lengths include half the turn over the bar each)."""
+    gm = pm.garment_mesh(Pattern("strip", {"strip": rect("strip", width, front + back)}, []), h)
+    R = r + D.DrapeConfig().thickness + 0.05
+    u, v = gm.rest2d[:, 0], gm.rest2d[:, 1]
+    s = v - back + np.pi * R / 2  # arc length from where the back leaves the bar: 0 .. pi R on it
+    th = np.clip(s / R, 0.0, np.pi)
+    y = 110.0 + R * np.sin(th) - np.maximum(-s, 0.0) - np.maximum(s - np.pi * R, 0.0)
+    gm = dataclasses.replace(gm, x0=np.stack([u - width / 2, y, -R * np.cos(th)], 1))
+    grid = baked_grid(lambda p: np.hypot(p[:, 1] - 110.0, p[:, 2]) - r, lo=(-15, 40, -15), hi=(15, 120, 15))
+    return gm, grid
+
+
+def test_contact_forces_carry_a_strip_over_a_bar_by_the_capstan_law():
+    """Capstan: a strip over a bar holds while the hanging tensions' ratio stays below
+    exp(mu pi). Front 30 / back 12 cm over a 4.55 cm radius: hanging 22.9 / 4.9 cm, ratio 4.7,
+    so mu = 0.9 (exp = 17) holds and mu = 0.2 (exp = 1.9) slides off. The support has to
+    reach the hanging cloth through the global solve (``contact_forces``); with projection
+    alone the cloth falls away from the vertices on the bar (strained several times). Bending
+    is softened (1e3): with the default stiffness (bending length 25 cm under gravity) a strip
+    this short stands out from the bar like card."""
+    out = {}
+    for mu in (0.9, 0.2):
+        gm, grid = strip_over_bar(30.0, 12.0)
+        cfg = D.DrapeConfig(friction=mu, contact_forces=True, bend=1e3, max_frames=400, min_close_frames=1,
+                            weld_distance=0.0, prewrap=False)
+        r = D.ClothSolver(gm, grid, cfg).run()
+        e = gm.edges()
+        strain = np.linalg.norm(r.x[e[:, 0]] - r.x[e[:, 1]], axis=1) / np.linalg.norm(gm.rest2d[e[:, 0]] - gm.rest2d[e[:, 1]], axis=1)
+        out[mu] = (r, float(gm.x0[:, 1].mean() - r.x[:, 1].mean()), float(strain.max()))
+    held, drop, smax = out[0.9]
+    assert held.static and abs(drop) < 5.0 and smax < 1.1
+    slid, drop, _ = out[0.2]
+    assert drop > 100.0  # it slid off and fell
