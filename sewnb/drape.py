@@ -521,7 +521,7 @@ class ClothSolver:
         x[out] = S.push_out(x[out], out)
         v = np.zeros_like(x)
         gap0 = S.A @ x
-        close = max(c.min_close_frames, int(np.ceil(np.linalg.norm(gap0, axis=1).max(initial=0) / c.close_speed)))
+        close = max(1, c.min_close_frames, int(np.ceil(np.linalg.norm(gap0, axis=1).max(initial=0) / c.close_speed)))
         y_att = x[:, 1].copy()
         mh = (S.mass / c.dt**2)[:, None]
         hist, static_run, static = [], 0, False

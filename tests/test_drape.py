@@ -89,6 +89,13 @@ def test_hanging_square_settles_and_keeps_its_size():
     assert r.x[:, 1].min() == pytest.approx(80, abs=1.5)     # and the cloth hangs straight down
 
 
+def test_no_closing_phase_for_a_garment_without_seams():
+    """``min_close_frames = 0`` on a seamless panel: gravity from the first frame (this divided by
+    zero once)."""
+    r = D.ClothSolver(hanging_square(), FAR, D.DrapeConfig(max_frames=20, min_close_frames=0)).run()
+    assert r.frames == 20 and np.isfinite(r.x).all()
+
+
 def test_tube_seams_close():
     a = rect("front", 20, 30, T=(-10, 100, 10))
     b = rect("back", 20, 30, T=(10, 100, -10), R=(0, 180, 0))
@@ -392,7 +399,7 @@ def test_contact_forces_carry_a_strip_over_a_bar_by_the_capstan_law():
     out = {}
     for mu in (0.9, 0.2):
         gm, grid = strip_over_bar(30.0, 12.0)
-        cfg = D.DrapeConfig(friction=mu, contact_forces=True, bend=1e3, max_frames=400, min_close_frames=1,
+        cfg = D.DrapeConfig(friction=mu, contact_forces=True, bend=1e3, max_frames=400, min_close_frames=0,
                             weld_distance=0.0, prewrap=False)
         r = D.ClothSolver(gm, grid, cfg).run()
         e = gm.edges()
