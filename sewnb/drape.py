@@ -383,9 +383,9 @@ class ClothSolver:
         n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-9)
         near = d < self.eps + c.contact_release
         dp = p - xs
-        dt_ = np.where(hit[:, None], dp - (dp * n).sum(1, keepdims=True) * n, 0.0)
+        slip = np.where(hit[:, None], dp - (dp * n).sum(1, keepdims=True) * n, 0.0)  # tangential correction
         rn = np.where(near, np.maximum((r * n).sum(1) + w * (self.eps - d), 0.0), 0.0)
-        rt = np.where(near[:, None], r - (r * n).sum(1, keepdims=True) * n + w[:, None] * dt_, 0.0)
+        rt = np.where(near[:, None], r - (r * n).sum(1, keepdims=True) * n + w[:, None] * slip, 0.0)
         tl = np.linalg.norm(rt, axis=1)
         rt *= np.minimum(1.0, mu * rn / np.maximum(tl, 1e-12))[:, None]
         r = rn[:, None] * n + rt
@@ -551,6 +551,7 @@ class ClothSolver:
             target = gap0 * s
             rhs_fixed = mh * y + c.seam * (S.A.T @ target)
             solve, mu = S.solve, (0.0 if closing else c.friction)
+            forces = c.contact_forces and not closing
             d_start = S.grid.query(x, with_grad=False)
             free = np.union1d(S.shallow_seam_vertices(x), deep) if closing else np.zeros(0, np.int64)
             xn = y.copy()
@@ -558,7 +559,6 @@ class ClothSolver:
                 att = xn.copy()
                 att[:, 1] = y_att
                 rhs = rhs_fixed + S._rhs_stretch(xn) + S._rhs_bend(xn) + S.att[:, None] * att
-                forces = c.contact_forces and not closing
                 xn = solve(rhs + r) if forces else solve(rhs)
                 if c.self_distance > 0:
                     xn = S.self_repel(xn)

@@ -78,12 +78,17 @@ def hanging_square(h=2.0, size=40, angle=-90.0):
     return pm.garment_mesh(Pattern("sq", {"sq": pan}, []), h)
 
 
+def edge_strain(gm, x):
+    """(E,) each mesh edge's length at ``x`` over its rest length."""
+    e = gm.edges()
+    return np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1) / np.linalg.norm(gm.rest2d[e[:, 0]] - gm.rest2d[e[:, 1]], axis=1)
+
+
 def test_hanging_square_settles_and_keeps_its_size():
     gm = hanging_square()
     r = D.ClothSolver(gm, FAR, D.DrapeConfig(max_frames=400)).run()
     assert r.static and not r.diverged
-    e = gm.edges()
-    strain = np.linalg.norm(r.x[e[:, 0]] - r.x[e[:, 1]], axis=1) / np.linalg.norm(gm.rest2d[e[:, 0]] - gm.rest2d[e[:, 1]], axis=1)
+    strain = edge_strain(gm, r.x)
     assert 0.97 < strain.min() and strain.max() < 1.05
     assert np.abs(r.x[gm.attach, 1] - 120).max() < 0.5       # the attachment held
     assert r.x[:, 1].min() == pytest.approx(80, abs=1.5)     # and the cloth hangs straight down
@@ -402,9 +407,7 @@ def test_contact_forces_carry_a_strip_over_a_bar_by_the_capstan_law():
         cfg = D.DrapeConfig(friction=mu, contact_forces=True, bend=1e3, max_frames=400, min_close_frames=0,
                             weld_distance=0.0, prewrap=False)
         r = D.ClothSolver(gm, grid, cfg).run()
-        e = gm.edges()
-        strain = np.linalg.norm(r.x[e[:, 0]] - r.x[e[:, 1]], axis=1) / np.linalg.norm(gm.rest2d[e[:, 0]] - gm.rest2d[e[:, 1]], axis=1)
-        out[mu] = (r, float(gm.x0[:, 1].mean() - r.x[:, 1].mean()), float(strain.max()))
+        out[mu] = (r, float(gm.x0[:, 1].mean() - r.x[:, 1].mean()), float(edge_strain(gm, r.x).max()))
     held, drop, smax = out[0.9]
     assert held.static and abs(drop) < 5.0 and smax < 1.1
     slid, drop, _ = out[0.2]
