@@ -3,9 +3,14 @@
 GarmentCodeData (DESIGN.md section 6) fails a sample when loading/stitching/triangulation fails,
 the run crashes, it is not static after its frame budget (static: < 1.5 % of vertices move more
 than 0.03 cm per frame), more than 35 cloth edges cross the body, or more than 300 cloth edges
-pierce non-adjacent cloth triangles - counts at its ~1 cm triangulation. Edge counts grow as
-``(1 cm / h)^2`` with the resolution h, so the thresholds here are ``35 (1/h)^2`` and
-``300 (1/h)^2``; a point counts as inside the body below ``max(0.1, h^2 / 40)`` cm (the sag of an
+pierce non-adjacent cloth triangles - counts at its ~1 cm triangulation. Both counts are of edges
+cut by a curve (where the cloth meets the body surface, or another sheet of cloth): a curve of length
+L cuts about ``L / h`` edges of a mesh of resolution h, so the thresholds here are ``35 (1 cm / h)`` and
+``300 (1 cm / h)`` (sessions 3-8 scaled them by ``(1 cm / h)^2``, as if the counts were areas: 8.75
+instead of 17.5 body edges at 2 cm; ``test_crossing_counts_scale_with_one_over_the_resolution``
+measures the law). As in GarmentCodeData's ray test, an edge crosses the body when it runs from
+outside to inside or through it; an edge wholly inside is not counted (the edges around it are). A
+point counts as inside the body below ``max(0.1, h^2 / 40)`` cm (the sag of an
 h-cm chord on a 5 cm limb). sewnb adds ``seams_open`` (a seam gap above 1 cm after the solve: the drape welds
 stitched vertex pairs only once they are within ``DrapeConfig.weld_distance``, every other seam
 stays a stiff constraint, so an open seam is a failure, not a weld artefact) and ``slid_off`` (the
@@ -43,21 +48,21 @@ class Thresholds:
 
     @property
     def body_edges(self) -> float:
-        return self.body_edges_1cm / self.resolution**2
+        return self.body_edges_1cm / self.resolution
 
     @property
     def self_edges(self) -> float:
-        return self.self_edges_1cm / self.resolution**2
+        return self.self_edges_1cm / self.resolution
 
 
 def body_crossings(v: np.ndarray, faces: np.ndarray, sdf_grid, tol: float = 0.1) -> int:
-    """Cloth edges with an endpoint, quarter or midpoint inside the body (SDF < -tol)."""
+    """Cloth edges that cross the body surface: of the edge's ends, quarter points and midpoint, some
+    are inside the body (SDF < -tol) and some are not (GarmentCodeData casts the edge as a ray)."""
     e = mesh_edges(faces)
     a, b = v[e[:, 0]], v[e[:, 1]]
-    inside = np.zeros(len(e), bool)
-    for t in (0.0, 0.25, 0.5, 0.75, 1.0):
-        inside |= sdf_grid.query(a + t * (b - a), with_grad=False) < -tol
-    return int(inside.sum())
+    inside = np.stack([sdf_grid.query(a + t * (b - a), with_grad=False) < -tol
+                       for t in (0.0, 0.25, 0.5, 0.75, 1.0)], 1)
+    return int((inside.any(1) & ~inside.all(1)).sum())
 
 
 def self_intersections(v: np.ndarray, faces: np.ndarray) -> int:

@@ -155,6 +155,26 @@ def test_penetrating_and_self_intersecting_garments_fail():
     assert dsr.self_intersections(*pm.garment_mesh(Pattern("y", {"s1": s1}, []), 2.0).x0[None], gm2.faces[:0]) == 0
 
 
+def test_crossing_counts_scale_with_one_over_the_resolution():
+    """The same sheet through the same cylinder at 1, 2 and 3 cm: the crossing edges lie along the
+    two cut lines, so their count times h stays put (it would fall as 1/h if the count were an area)
+    - why the DSR thresholds scale as 35 / h. Edges wholly inside are not counted."""
+    lo, h = np.array([-20.0, 80.0, -20.0]), 0.5
+    ax = [lo[i] + h * np.arange(81) for i in range(3)]
+    P = np.stack(np.meshgrid(*ax, indexing="ij"), -1)
+    cylinder = B.SDFGrid(np.hypot(P[..., 0], P[..., 2]) - 6.0, lo, h)
+    sheet = rect("sheet", 30, 30, T=(-15, 85, 1.0))
+    counts = {}
+    for res in (1.0, 2.0, 3.0):
+        gm = pm.garment_mesh(Pattern("s", {"sheet": sheet}, []), res)
+        counts[res] = dsr.body_crossings(gm.x0, gm.faces, cylinder, 0.1)
+        inside = (cylinder.query(gm.x0, False) < -0.1).sum()
+        assert inside > counts[res] / 4  # vertices inside exist, their interior edges are not counted
+    per_cm = np.array([c * r for r, c in counts.items()])
+    assert per_cm.max() / per_cm.min() < 1.15, counts
+    assert dsr.Thresholds(2.0).body_edges == 17.5 and dsr.Thresholds(1.0).self_edges == 300
+
+
 def test_a_garment_that_fell_off_the_body_fails_as_slid_off():
     """No floor: a top that slides off falls, and may end static, closed and uncrossed."""
     b = B.Body()
