@@ -29,9 +29,10 @@ Cloth model (cm, g, s), rest shape = the 2D panels (:class:`sewnb.panel_mesh.Gar
 By default (``prewrap``) the flat panels are first wrapped around the body
 (:mod:`sewnb.placement`), so side seams start nearly closed instead of crossing the arms.
 
-Solver: projective dynamics (Liu et al. 2013) with implicit Euler frames: per frame a few
-local (polar projections) / global (one prefactored sparse solve per axis) iterations, then
-collision projection ``x <- x + (eps - d) n`` with friction. Once the seams have closed the
+Solver: projective dynamics (Liu et al. 2013) with implicit Euler steps, ``substeps`` per frame
+of ``dt``: per step a few local (polar projections) / global (one prefactored sparse solve per
+axis) iterations, each followed by the collision projection ``x <- x + (eps - d) n`` with
+friction. Frames are what the static test, damping, seam closing and the step cap count. Once the seams have closed the
 body's support also enters the global solves as per-vertex contact forces accumulated from the
 projections (:meth:`ClothSolver._contact_forces`), so it holds up the cloth that hangs from the
 contacts, and the friction cone is that of the force a contact carries. A frame counts as static when
@@ -69,7 +70,8 @@ class DrapeConfig:
     seam: float = 5.0e5        # k_seam per constraint, g / s^2
     attach: float = 2.0e4      # attachment spring, g / s^2
     gravity: float = 981.0     # cm / s^2
-    dt: float = 1 / 30         # s per frame
+    dt: float = 1 / 30         # s per frame (frames are what the static test, damping, close_speed and max_step count)
+    substeps: int = 2          # implicit-Euler steps of dt / substeps per frame: at 1/30 s one step lets cloth fall 1.1 cm before the contact forces catch it, and a strip over a 3 cm bar crept round it and tore in 4 of 6 meshings (test_contact_forces_carry_a_strip_over_a_bar_by_the_capstan_law); at 1/60 s all 6 held
     damping: float = 0.5       # fraction of velocity removed per frame (quasi-static settling)
     iterations: int = 5        # local/global iterations per frame
     thickness: float = 1.5     # cm, collision offset eps: ~0.75 resolution, so the chords of (stretched) 2 cm edges stay outside a curved body
@@ -291,7 +293,8 @@ class ClothSolver:
         K = K + c.seam * (A.T @ A)
         self.att = np.zeros(V)
         np.maximum.at(self.att, self.inv, gm.attach.astype(float) * c.attach)
-        self.solve = _factorize(sp.diags(self.mass / c.dt**2) + sp.diags(self.att) + K)
+        self.h = c.dt / max(1, int(c.substeps))  # s per implicit step
+        self.solve = _factorize(sp.diags(self.mass / self.h**2) + sp.diags(self.att) + K)
         self.F = F
         self._wB = c.stretch * area[:, None, None] * B
         self._scatter = sp.csr_matrix((np.ones(3 * T), (F.reshape(-1), np.arange(3 * T))), shape=(V, 3 * T))
@@ -327,7 +330,8 @@ class ClothSolver:
         return self._scatter @ contrib.reshape(-1, 3)
 
     def _collide(self, x, x_start, d_start=None, friction=None, rows=None, load=None):
-        """Collision response: displacement capped at ``max_step`` per frame; a vertex that
+        """Collision response: displacement capped at ``max_step`` per frame (``max_step /
+        substeps`` per step); a vertex that
         came from farther than its offset ``eps`` + ``ccd_margin`` and crossed the surface during the
         frame goes back along its path to the crossing (continuous collision, no tunnelling
         through thin limbs); vertices closer than eps are projected out along the SDF normal,
@@ -343,7 +347,8 @@ class ClothSolver:
         eps = self.eps if rows is None else self.eps[rows]
         step = x - x_start
         ln = np.linalg.norm(step, axis=1, keepdims=True)
-        x = x_start + step * np.minimum(1.0, c.max_step / np.maximum(ln, 1e-12))
+        cap = c.max_step * self.h / c.dt
+        x = x_start + step * np.minimum(1.0, cap / np.maximum(ln, 1e-12))
         d, n = self.grid.query(x)
         hit = d < eps
         if d_start is not None:
@@ -371,14 +376,14 @@ class ClothSolver:
         the cloth, which falls away from what rests on the body (strained 5-20x at the
         shoulders of a hanging top). Each iteration, for a vertex near the body (within its
         offset + ``contact_release`` at the solve's result ``xs``), its normal force grows by ``m /
-        dt^2 (eps - d)`` (shrinks where it is outside the offset) and its tangential force by ``m /
-        dt^2`` times the friction correction the projection ``p`` gave it; ``r`` enters the next
+        h^2 (eps - d)`` (shrinks where it is outside the offset) and its tangential force by ``m /
+        h^2`` times the friction correction the projection ``p`` gave it; ``r`` enters the next
         global solves' right-hand side and is kept in the friction cone: ``r . n >= 0`` and ``|r_t| <= mu r . n``
         (kinetic friction when it is at the cone; no positional stick, so sliding is not
         throttled). Vertices that have left the body drop theirs. Returns ``r`` and the friction
-        budget in cm per frame, ``(mu r_n - |r_t|) dt^2 / m``, for the next projection."""
+        budget in cm per step, ``(mu r_n - |r_t|) h^2 / m`` (h: the step, ``dt / substeps``), for the next projection."""
         c = self.cfg
-        w = self.mass / c.dt**2
+        w = self.mass / self.h**2
         d, n = self.grid.query(xs)
         n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-9)
         near = d < self.eps + c.contact_release
@@ -486,7 +491,7 @@ class ClothSolver:
     def push_out(self, x, rows=None):
         """Move vertices that start inside the body (or closer than eps) out along the normal
         (``rows``: which simulated vertices ``x`` holds, default all)."""
-        for _ in range(3):
+        for _ in range(3 * max(1, int(self.cfg.substeps))):  # up to 3 max_step in all
             x, _ = self._collide(x, x, rows=rows)
         return x
 
@@ -523,7 +528,9 @@ class ClothSolver:
         gap0 = S.A @ x
         close = max(1, c.min_close_frames, int(np.ceil(np.linalg.norm(gap0, axis=1).max(initial=0) / c.close_speed)))
         y_att = x[:, 1].copy()
-        mh = (S.mass / c.dt**2)[:, None]
+        h, k = S.h, max(1, int(c.substeps))
+        keep_v = (1.0 - c.damping) ** (1.0 / k)  # per step, so a frame removes ``damping``
+        mh = (S.mass / h**2)[:, None]
         hist, static_run, static = [], 0, False
         frames = 0
         hit = np.zeros(len(x), bool)
@@ -539,48 +546,49 @@ class ClothSolver:
                     r, budget = np.zeros_like(x), np.zeros(len(x))
                     S = W
                     gap0 = np.zeros((S.A.shape[0], 3))
-                    mh = (S.mass / c.dt**2)[:, None]
-            s = max(0.0, 1.0 - (frame + 1) / close)
+                    mh = (S.mass / h**2)[:, None]
             g = c.gravity * float(np.clip((frame - close) / 10.0 + 1.0, 0.0, 1.0))
-            y = x + c.dt * v
-            y[:, 1] -= c.dt**2 * g
             closing = frame < close
             if frame == close and (c.seam_pass_depth > 0 or len(deep)):
                 x = S.push_out(x)  # seams closed through a shoulder (or from inside it): back out, over it
-            # seam gaps shrink linearly to zero; no gravity and no friction while closing
-            target = gap0 * s
-            rhs_fixed = mh * y + c.seam * (S.A.T @ target)
             solve, mu = S.solve, (0.0 if closing else c.friction)
             forces = c.contact_forces and not closing
-            d_start = S.grid.query(x, with_grad=False)
-            free = np.union1d(S.shallow_seam_vertices(x), deep) if closing else np.zeros(0, np.int64)
-            xn = y.copy()
-            for _ in range(c.iterations):
-                att = xn.copy()
-                att[:, 1] = y_att
-                rhs = rhs_fixed + S._rhs_stretch(xn) + S._rhs_bend(xn) + S.att[:, None] * att
-                xn = solve(rhs + r) if forces else solve(rhs)
-                if c.self_distance > 0:
-                    xn = S.self_repel(xn)
-                keep = xn[free]
-                xs = xn
-                xn, hit = S._collide(xn, x, d_start, mu, load=budget if forces else None)
-                if forces:
-                    hit[free] = False
-                    r, budget = S._contact_forces(r, xs, xn, hit, mu)
-                    r[free], budget[free] = 0.0, 0.0
-                if c.edge_contact >= 0 and not closing:
-                    xn = S.edge_contact(xn)
-                xn[free] = keep  # blocked by a shoulder: they pass through it
-            if not np.isfinite(xn).all() or np.abs(xn).max() > 1e4:
-                bar.close()
-                return DrapeResult(S.unpool(x), frames, False, True, time.time() - t0, float("nan"), 1.0, hist,
-                                   S.unpool(hit))
-            move = np.linalg.norm(xn - x, axis=1)
+            x_frame = x
+            for sub in range(k):
+                y = x + h * v
+                y[:, 1] -= h**2 * g
+                # seam gaps shrink linearly to zero; no gravity and no friction while closing
+                target = gap0 * max(0.0, 1.0 - (frame * k + sub + 1) / (close * k))
+                rhs_fixed = mh * y + c.seam * (S.A.T @ target)
+                d_start = S.grid.query(x, with_grad=False)
+                free = np.union1d(S.shallow_seam_vertices(x), deep) if closing else np.zeros(0, np.int64)
+                xn = y.copy()
+                for _ in range(c.iterations):
+                    att = xn.copy()
+                    att[:, 1] = y_att
+                    rhs = rhs_fixed + S._rhs_stretch(xn) + S._rhs_bend(xn) + S.att[:, None] * att
+                    xn = solve(rhs + r) if forces else solve(rhs)
+                    if c.self_distance > 0:
+                        xn = S.self_repel(xn)
+                    keep = xn[free]
+                    xs = xn
+                    xn, hit = S._collide(xn, x, d_start, mu, load=budget if forces else None)
+                    if forces:
+                        hit[free] = False
+                        r, budget = S._contact_forces(r, xs, xn, hit, mu)
+                        r[free], budget[free] = 0.0, 0.0
+                    if c.edge_contact >= 0 and not closing:
+                        xn = S.edge_contact(xn)
+                    xn[free] = keep  # blocked by a shoulder: they pass through it
+                if not np.isfinite(xn).all() or np.abs(xn).max() > 1e4:
+                    bar.close()
+                    return DrapeResult(S.unpool(x), frames, False, True, time.time() - t0, float("nan"), 1.0, hist,
+                                       S.unpool(hit))
+                v = (xn - x) / h * keep_v
+                x = xn
+            move = np.linalg.norm(x - x_frame, axis=1)
             frac = float((move > c.static_move * c.dt * 30.0).mean())
             hist.append(frac)
-            v = (xn - x) / c.dt * (1.0 - c.damping)
-            x = xn
             bar.update(1)
             if callback is not None:
                 callback(frame, S.unpool(x))
