@@ -71,7 +71,7 @@ class DrapeConfig:
     attach: float = 2.0e4      # attachment spring, g / s^2
     gravity: float = 981.0     # cm / s^2
     dt: float = 1 / 30         # s per frame (frames are what the static test, damping, close_speed and max_step count)
-    substeps: int = 2          # implicit-Euler steps of dt / substeps per frame: at 1/30 s one step lets cloth fall 1.1 cm before the contact forces catch it, and a strip over a 3 cm bar crept round it and tore in 4 of 6 meshings (test_contact_forces_carry_a_strip_over_a_bar_by_the_capstan_law); at 1/60 s all 6 held
+    substeps: int = 1          # implicit-Euler steps of dt / substeps per frame. At 1/30 s one step lets cloth fall 1.1 cm before the contact forces catch it: a strip over a 3 cm bar crept round it and tore in 4 of 6 meshings, all 6 held with 2 (test_contact_forces_carry_a_strip_over_a_bar_by_the_capstan_law); but on every 5th generated garment 2 steps gave 22/40 vs 30/40 (seams_open 12 vs 6, not_static 9 vs 2) at 3.5x the time
     damping: float = 0.5       # fraction of velocity removed per frame (quasi-static settling)
     iterations: int = 5        # local/global iterations per frame
     thickness: float = 1.5     # cm, collision offset eps: ~0.75 resolution, so the chords of (stretched) 2 cm edges stay outside a curved body
@@ -549,14 +549,15 @@ class ClothSolver:
                     mh = (S.mass / h**2)[:, None]
             g = c.gravity * float(np.clip((frame - close) / 10.0 + 1.0, 0.0, 1.0))
             closing = frame < close
-            if frame == close and (c.seam_pass_depth > 0 or len(deep)):
-                x = S.push_out(x)  # seams closed through a shoulder (or from inside it): back out, over it
             solve, mu = S.solve, (0.0 if closing else c.friction)
             forces = c.contact_forces and not closing
             x_frame = x
             for sub in range(k):
                 y = x + h * v
                 y[:, 1] -= h**2 * g
+                if sub == 0 and frame == close and (c.seam_pass_depth > 0 or len(deep)):
+                    x = S.push_out(x)  # seams closed through a shoulder (or from inside it): back out, over it
+                    x_frame = x
                 # seam gaps shrink linearly to zero; no gravity and no friction while closing
                 target = gap0 * max(0.0, 1.0 - (frame * k + sub + 1) / (close * k))
                 rhs_fixed = mh * y + c.seam * (S.A.T @ target)

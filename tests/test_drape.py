@@ -286,11 +286,11 @@ def test_resting_vertices_slide_instead_of_sticking():
     start = np.array([[0.0, 100.0 + eps, 0.0]])
     moved = np.array([[1.0, 99.9, 0.0]])  # 1 cm along the surface, ending 0.1 cm inside the body
     for margin, x_end in ((0.0, 0.0), (0.25, 1.0)):
-        sol = D.ClothSolver(gm, grid, D.DrapeConfig(ccd_margin=margin, substeps=1))  # one step: the cap is max_step
+        sol = D.ClothSolver(gm, grid, D.DrapeConfig(ccd_margin=margin))
         x, _ = sol._collide(moved.copy(), start, grid.query(start, with_grad=False), 0.0, rows=[0])
         assert x[0, 1] == pytest.approx(100.0 + eps, abs=1e-6) and x[0, 0] == pytest.approx(x_end, abs=1e-6)
     far = np.array([[0.0, 101.9, 0.0]])  # from 0.4 cm outside the offset (> ccd_margin): stopped where it crossed
-    sol = D.ClothSolver(gm, grid, D.DrapeConfig(ccd_margin=0.25, substeps=1))
+    sol = D.ClothSolver(gm, grid, D.DrapeConfig(ccd_margin=0.25))
     x, _ = sol._collide(np.array([[1.0, 98.0, 0.0]]), far, grid.query(far, with_grad=False), 0.0, rows=[0])
     assert x[0, 1] == pytest.approx(100.0 + eps, abs=1e-6) and 0.0 < x[0, 0] < 0.5
 
@@ -420,14 +420,15 @@ def test_contact_forces_carry_a_strip_over_a_bar_by_the_capstan_law():
     reach the hanging cloth through the global solve (``contact_forces``); with projection
     alone the cloth falls away from the vertices on the bar (strained several times). Bending
     is softened (1e3): with the default stiffness (bending length 25 cm under gravity) a strip
-    this short stands out from the bar like card. Three meshings (1.9, 2, 2.1 cm): with one
-    1/30 s step per frame (``substeps=1``) the cloth fell 1.1 cm per step before the forces
-    caught it, and the strip crept round the bar and tore in 4 of 6 meshings tried."""
+    this short stands out from the bar like card. Two steps per frame (``substeps=2``), over
+    three meshings (1.9, 2, 2.1 cm): with the default one 1/30 s step the cloth falls 1.1 cm
+    per step before the forces catch it, and the strip crept round this 3 cm bar and tore in 4
+    of 6 meshings tried (the default stays 1: on garments 2 steps did worse, DrapeConfig)."""
     out = {}
     for mu, h in ((0.9, 1.9), (0.9, 2.0), (0.9, 2.1), (0.2, 2.0)):
         gm, grid = strip_over_bar(30.0, 12.0, h=h)
         cfg = D.DrapeConfig(friction=mu, contact_forces=True, bend=1e3, max_frames=400, min_close_frames=0,
-                            weld_distance=0.0, prewrap=False)
+                            weld_distance=0.0, prewrap=False, substeps=2)
         r = D.ClothSolver(gm, grid, cfg).run()
         out[mu, h] = (r, float(gm.x0[:, 1].mean() - r.x[:, 1].mean()), float(edge_strain(gm, r.x).max()))
     for h in (1.9, 2.0, 2.1):
