@@ -87,6 +87,7 @@ class DrapeConfig:
     seam_pass_depth: float = 4.0  # cm: while closing, a seam row whose gap midpoint is at most this deep inside the body (a shoulder) passes through it (0: off)
     self_distance: float = 1.5  # cm: cloth-cloth repulsion between vertices > 2 rings apart (0: off)
     weld_distance: float = 1.5  # cm: stitched pairs this close are welded (start, and when the seams have closed); 0: off
+    reweld_every: int = 30     # frames: after the seams have closed, weld the pairs that came within weld_distance since (0: only once)
     prewrap: bool = True       # wrap the flat panels around the body first (sewnb.placement)
     pants_apart: bool = True   # garments with pants go on the legs-apart pose of a parametric body (drape_body)
     max_frames: int = 1200     # GarmentCodeData allows 2,400 frames before it calls a drape not static; at 400, 34 of the 39 generated garments that failed only not_static (gen200) were still settling
@@ -539,11 +540,12 @@ class ClothSolver:
         bar = tqdm(total=c.max_frames, disable=not progress, desc="drape", leave=False)
         for frame in range(c.max_frames):
             frames = frame + 1
-            if frame == close and c.weld_distance > 0:  # seams closed: weld what is within reach
+            reweld = c.reweld_every > 0 and frame > close and (frame - close) % c.reweld_every == 0
+            if c.weld_distance > 0 and (frame == close or reweld):  # weld the stitched pairs within reach
                 W = S.welded_with(S.unpool(x), c.weld_distance)
                 if W is not S:
-                    x, v, y_att = (W.pool(S.unpool(a)) for a in (x, v, y_att))
-                    r, budget = np.zeros_like(x), np.zeros(len(x))
+                    x, v, y_att, budget = (W.pool(S.unpool(a)) for a in (x, v, y_att, budget))
+                    r = W.pool(S.unpool(r / S._count[:, None])) * W._count[:, None]  # a merged vertex carries both forces
                     S = W
                     gap0 = np.zeros((S.A.shape[0], 3))
                     mh = (S.mass / h**2)[:, None]

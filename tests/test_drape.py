@@ -129,6 +129,27 @@ def test_drape_on_body_reports_no_penetration():
     assert (grid.query(r.x, False) > -0.1).mean() > 0.99
 
 
+def test_stitched_pairs_that_close_after_the_closing_phase_are_welded():
+    """A one-frame closing phase leaves the skirt's side seams open when welding first runs;
+    the seam springs close them later, and ``reweld_every`` welds them then (GarmentCodeData
+    welds every stitch). Without it they stay springs with a residual gap."""
+    b = B.Body()
+    grid = b.grid(2.0)
+    L = float(B.key_levels(B.MEAN_ALL)["waist"])
+    front = rect("front", 50, 30, T=(-25, L - 20, 25), top_label="lower_interface")
+    back = rect("back", 50, 30, T=(25, L - 20, -20), R=(0, 180, 0), top_label="lower_interface")
+    pat = Pattern("skirt", {"front": front, "back": back},
+                  [Stitch(("front", 1), ("back", 3)), Stitch(("front", 3), ("back", 1))])
+    gm = pm.garment_mesh(pat, 3.0)
+    gaps = {}
+    for every in (0, 30):
+        cfg = D.DrapeConfig(resolution=3.0, max_frames=300, min_close_frames=1, close_speed=100.0, reweld_every=every)
+        r = D.ClothSolver(gm, grid, cfg).run()
+        assert r.static
+        gaps[every] = np.linalg.norm(D.ClothSolver(gm, grid, cfg).A @ r.x, axis=1)
+    assert (gaps[0] > 1e-6).all() and np.abs(gaps[30]).max() == 0.0
+
+
 def test_nan_is_reported_as_diverged_never_success():
     gm = hanging_square(h=4.0)
     x0 = gm.x0.copy()
