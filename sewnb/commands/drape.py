@@ -113,5 +113,5 @@ def run(args) -> int:
         emit(table, title=f"drape: {args.data}")
     emit([{"metric": k, "value": v} for k, v in s.items()], title="draping success rate (DSR)",
          json_path=args.json, key="metric",
-         extra={f"sample/{t['name']}/{k}": t[k] for t in table for k in ("failures", "seconds", "drop_cm", "contact", "body_edges", "self_edges", "frames")})
+         extra={f"sample/{t['name']}/{k}": t[k] for t in table for k in ("failures", "seconds", "drop_cm", "contact", "body_edges", "self_edges", "seam_gap", "frames")})
     return 0
