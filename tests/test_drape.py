@@ -113,15 +113,19 @@ def test_tube_seams_close():
     assert len(v) == gm.n_vertices - len(gm.seams)
 
 
-def test_drape_on_body_reports_no_penetration():
-    b = B.Body()
-    grid = b.grid(2.0)
+def waist_skirt():
+    """A two-panel 3 cm skirt held at the waist of mean_all, and the body's 2 cm SDF grid."""
+    grid = B.Body().grid(2.0)
     L = float(B.key_levels(B.MEAN_ALL)["waist"])
     front = rect("front", 50, 30, T=(-25, L - 20, 25), top_label="lower_interface")
     back = rect("back", 50, 30, T=(25, L - 20, -20), R=(0, 180, 0), top_label="lower_interface")
     pat = Pattern("skirt", {"front": front, "back": back},
                   [Stitch(("front", 1), ("back", 3)), Stitch(("front", 3), ("back", 1))])
-    gm = pm.garment_mesh(pat, 3.0)
+    return pm.garment_mesh(pat, 3.0), grid
+
+
+def test_drape_on_body_reports_no_penetration():
+    gm, grid = waist_skirt()
     r = D.ClothSolver(gm, grid, D.DrapeConfig(resolution=3.0, max_frames=300)).run()
     row = dsr.check(gm, r, grid)
     assert row["body_edges"] <= dsr.Thresholds(3.0).body_edges
@@ -133,14 +137,7 @@ def test_stitched_pairs_that_close_after_the_closing_phase_are_welded():
     """A one-frame closing phase leaves the skirt's side seams open when welding first runs;
     the seam springs close them later, and ``reweld_every`` welds them then (GarmentCodeData
     welds every stitch). Without it they stay springs with a residual gap."""
-    b = B.Body()
-    grid = b.grid(2.0)
-    L = float(B.key_levels(B.MEAN_ALL)["waist"])
-    front = rect("front", 50, 30, T=(-25, L - 20, 25), top_label="lower_interface")
-    back = rect("back", 50, 30, T=(25, L - 20, -20), R=(0, 180, 0), top_label="lower_interface")
-    pat = Pattern("skirt", {"front": front, "back": back},
-                  [Stitch(("front", 1), ("back", 3)), Stitch(("front", 3), ("back", 1))])
-    gm = pm.garment_mesh(pat, 3.0)
+    gm, grid = waist_skirt()
     gaps = {}
     for every in (0, 30):
         cfg = D.DrapeConfig(resolution=3.0, max_frames=300, min_close_frames=1, close_speed=100.0, reweld_every=every)
