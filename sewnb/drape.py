@@ -32,11 +32,13 @@ By default (``prewrap``) the flat panels are first wrapped around the body
 Solver: projective dynamics (Liu et al. 2013) with implicit Euler steps, ``substeps`` per frame
 of ``dt``: per step a few local (polar projections) / global (one prefactored sparse solve per
 axis) iterations, each followed by the collision projection ``x <- x + (eps - d) n`` with
-friction. Frames are what the static test, damping, seam closing and the step cap count. Once the seams have closed the
-body's support also enters the global solves as per-vertex contact forces accumulated from the
-projections (:meth:`ClothSolver._contact_forces`), so it holds up the cloth that hangs from the
-contacts, and the friction cone is that of the force a contact carries. A frame counts as static when
-fewer than 1.5 % of vertices move more than 0.03 cm (GarmentCodeData's criterion).
+friction (frames are what the static test, damping, seam closing and the step cap count).
+Stitched pairs within ``weld_distance`` are welded at the start, when the seams have closed and
+every ``reweld_every`` frames after. Once the seams have closed the body's support also enters
+the global solves as per-vertex contact forces accumulated from the projections
+(:meth:`ClothSolver._contact_forces`), so it holds up the cloth that hangs from the contacts, and
+the friction cone is that of the force a contact carries. A frame counts as static when fewer
+than 1.5 % of vertices move more than 0.03 cm (GarmentCodeData's criterion).
 
 Gradients w.r.t. the rest 2D vertices: the drape's end state is an equilibrium of the torch
 energy :class:`EnergyModel` (with the collision as a penalty ``k_c max(eps - d, 0)^3`` and lagged
