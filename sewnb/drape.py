@@ -296,7 +296,8 @@ class ClothSolver:
         K = K + c.seam * (A.T @ A)
         self.att = np.zeros(V)
         np.maximum.at(self.att, self.inv, gm.attach.astype(float) * c.attach)
-        self.h = c.dt / max(1, int(c.substeps))  # s per implicit step
+        self.substeps = max(1, int(c.substeps))
+        self.h = c.dt / self.substeps  # s per implicit step
         self.solve = _factorize(sp.diags(self.mass / self.h**2) + sp.diags(self.att) + K)
         self.F = F
         self._wB = c.stretch * area[:, None, None] * B
@@ -494,7 +495,7 @@ class ClothSolver:
     def push_out(self, x, rows=None):
         """Move vertices that start inside the body (or closer than eps) out along the normal
         (``rows``: which simulated vertices ``x`` holds, default all)."""
-        for _ in range(3 * max(1, int(self.cfg.substeps))):  # up to 3 max_step in all
+        for _ in range(3 * self.substeps):  # up to 3 max_step in all
             x, _ = self._collide(x, x, rows=rows)
         return x
 
@@ -531,7 +532,7 @@ class ClothSolver:
         gap0 = S.A @ x
         close = max(1, c.min_close_frames, int(np.ceil(np.linalg.norm(gap0, axis=1).max(initial=0) / c.close_speed)))
         y_att = x[:, 1].copy()
-        h, k = S.h, max(1, int(c.substeps))
+        h, k = S.h, S.substeps
         keep_v = (1.0 - c.damping) ** (1.0 / k)  # per step, so a frame removes ``damping``
         mh = (S.mass / h**2)[:, None]
         hist, static_run, static = [], 0, False
