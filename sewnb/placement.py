@@ -331,7 +331,9 @@ def bend_shoulders(x, pov, idx_panels, grid, sec, margin=1.5, col=1.5, min_top=1
     the map is continuous; columns whose top is below ``min_top`` (armholes) or that cannot
     reach over stay unbent. If most shoulder columns sit too low for this body, the whole
     garment is first lifted (at most ``max_lift``; gravity settles it later). ``bend=False``
-    only lifts, so that the shoulder seams lie above the body (they then close over it)."""
+    only lifts, so that the shoulder seams lie above the body (they then close over it). The
+    ellipse does not know the body: bent vertices closer than ``margin`` to it are moved out
+    along the panel's side (front panels to +z, back panels to -z; :func:`_clear_along`)."""
     x = x.copy()
     panels = []  # per panel: vertex ids, sign, columns [(xc, y_top, a, y_peak or nan)]
     for q in idx_panels:
@@ -390,7 +392,28 @@ def bend_shoulders(x, pov, idx_panels, grid, sec, margin=1.5, col=1.5, min_top=1
         pa[:, 2] = zcb + sign * (av * np.cos(ph) - over)
         p[above] = pa
         x[vid] = p
+        x[vid[above]] = _clear_along(x[vid[above]], np.array([0.0, 0.0, sign]), grid, margin)
     return x
+
+
+def _clear_along(p, direction, grid, margin, reach=12.0, step=0.25):
+    """Points closer than ``margin`` to the body moved along ``direction`` to the first point at
+    ``margin`` (at most ``reach`` cm; unchanged if none is). The quarter ellipse of
+    :func:`bend_shoulders` ignores the body's shape: a GCD back bodice hinged low was bent into
+    the upper back (120 of its vertices more than 1.5 cm inside at y = 122-144), and the drape
+    pushed them out along the SDF normal, partly at the front, tearing the panel across the shoulder."""
+    d = grid.query(p, with_grad=False)
+    bad = np.flatnonzero(d < margin)
+    if not len(bad):
+        return p
+    ts = np.arange(step, reach + step / 2, step)
+    pts = p[bad, None, :] + ts[None, :, None] * direction[None, None, :]
+    dd = grid.query(pts.reshape(-1, 3), with_grad=False).reshape(len(bad), len(ts))
+    ok = dd >= margin
+    p = p.copy()
+    hit = ok.any(1)
+    p[bad[hit]] = pts[hit, ok[hit].argmax(1)]
+    return p
 
 
 def prewrap(gm, body=None, grid=None, cfg: WrapConfig | None = None):

@@ -195,3 +195,24 @@ def test_sleeve_halves_are_centred_on_the_arm(grid):
         if centre:
             assert np.median(x[front, 2]) > sh[2] + 2.0 > sh[2] - 2.0 > np.median(x[~front, 2])
     assert counts[False] > 500 and counts[True] < 50, counts
+
+
+def test_shoulder_bend_keeps_a_low_hinged_back_bodice_outside_the_body(grid, monkeypatch):
+    """A GCD dress whose back bodice the shoulder bend hinged low: its quarter ellipse ran into
+    the upper back (240 vertices more than 1.5 cm inside the body); ``_clear_along`` moves bent
+    vertices out along the panel's side, so none starts deeper than the grid's interpolation."""
+    from sewnb.config import shared_data_dir
+    from sewnb.pattern import load_pattern
+
+    d = shared_data_dir()
+    if d is None:
+        pytest.skip("shared/data is absent: no real GarmentCode patterns")
+    spec = d / "gcd_samples" / "rand_IKHE8XBEA5" / "rand_IKHE8XBEA5_specification.json"
+    gm = pm.garment_mesh(load_pattern(spec), 2.0)
+    body = B.load_body()
+    back = np.isin(gm.panel_of_vertex, [gm.panel_names.index(n) for n in ("left_btorso", "right_btorso")])
+    x = P.prewrap(gm, body, grid).x0
+    assert (grid.query(x[back], with_grad=False) > -0.5).all()
+    monkeypatch.setattr(P, "_clear_along", lambda p, *a, **k: p)  # the bend alone
+    x = P.prewrap(gm, body, grid).x0
+    assert (grid.query(x[back], with_grad=False) < -1.5).sum() > 100
