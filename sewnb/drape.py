@@ -15,14 +15,13 @@ Cloth model (cm, g, s), rest shape = the 2D panels (:class:`sewnb.panel_mesh.Gar
   reopen; rest shapes stay per triangle, so each side keeps its own panel geometry; seam rows
   blocked by a shallow ridge of the body (a shoulder between the front and back strap) pass
   through it while closing and are pushed out over it when closing ends
-  (:meth:`ClothSolver.shallow_seam_vertices`), along the outward normal of the cloth around them
-  (:meth:`ClothSolver.push_out_with_cloth`), not their own SDF normal, which can point to the far side;
+  (:meth:`ClothSolver.shallow_seam_vertices`);
 * gravity, attachments (``lower_interface`` / ``strapless_top`` vertices held at their height
   by springs while the garment settles), body collision at a thickness ``eps`` against an SDF
   grid with Coulomb friction; the grid is the body *closed* by a ball of ``body_closing`` cm
   (:meth:`sewnb.body.SDFGrid.closed`: no vertex fits at ``eps`` from both walls of a narrower
   slit); vertices that start more than ``free_depth`` inside the body pass through it while the
-  seams close (and go out with the cloth around them, as above); garments with pants go on the legs-apart body (:func:`drape_body`);
+  seams close; garments with pants go on the legs-apart body (:func:`drape_body`);
 * cloth-cloth contact: vertices closer than ``self_distance`` that are more than two rings apart
   in the mesh (seams count as edges) are pushed apart (KD-tree pairs), before the body
   collision of every local/global iteration, so folds and layers do not pass through each other.
@@ -442,23 +441,16 @@ class ClothSolver:
             self._edges = mesh_edges(self.F)
         return self._edges
 
-    def _ring1(self):
-        """Sparse (V, V) 0/1 adjacency of the simulated vertices: mesh edges and seam rows."""
-        if getattr(self, "_r1", None) is None:
+    def _ring2(self):
+        """Sparse (V, V) pattern of vertex pairs at most 2 edges apart (mesh edges and seam rows)."""
+        if getattr(self, "_r2", None) is None:
             V = self.n
             e = self.edges()
             if len(self.seams):
                 i, j, k = self.seams.T
                 e = np.concatenate([e, np.stack([i, j], 1), np.stack([i, k], 1)])
-            e = e[e[:, 0] != e[:, 1]]
             A = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(V, V)).tocsr()
-            self._r1 = (A + A.T).astype(bool).astype(np.float64).tocsr()
-        return self._r1
-
-    def _ring2(self):
-        """Sparse (V, V) pattern of vertex pairs at most 2 edges apart (mesh edges and seam rows)."""
-        if getattr(self, "_r2", None) is None:
-            A = (self._ring1() + sp.identity(self.n, format="csr")).astype(bool).astype(np.int8)
+            A = (A + A.T + sp.identity(V, format="csr")).astype(bool).astype(np.int8)
             self._r2 = (A @ A).astype(bool).tocsr()
         return self._r2
 
@@ -505,44 +497,6 @@ class ClothSolver:
         (``rows``: which simulated vertices ``x`` holds, default all)."""
         for _ in range(3 * self.substeps):  # up to 3 max_step in all
             x, _ = self._collide(x, x, rows=rows)
-        return x
-
-    def push_out_with_cloth(self, x, march: float = 12.0, step: float = 0.25):
-        """Move the vertices closer than their offset to the body out along the *cloth's* outward
-        direction: the mean SDF normal of their mesh neighbours that are outside, propagated ring
-        by ring into patches wholly inside (own normal where no neighbour is outside), marched
-        until the offset is reached (at most ``march`` cm; the last point tried otherwise). From
-        inside a shoulder or a limb the SDF normal at the vertex itself can point to the far side:
-        a strap's seam vertices that closed through a shoulder near its front went out at the
-        front while their back-panel neighbours stayed behind (GCD garments torn across the
-        shoulder, 13 cm edges counted as body crossings). Their neighbours on both sides of the
-        seam average to "up", over the ridge."""
-        d, n = self.grid.query(x)
-        n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-9)
-        inside = d < self.eps
-        if not inside.any():
-            return x
-        A = self._ring1()
-        known = ~inside
-        dirs = np.where(known[:, None], n, 0.0)
-        for _ in range(50):  # flood the outward direction into the inside patches
-            s = A @ (dirs * known[:, None])
-            new = ~known & (np.asarray(A @ known.astype(float)).ravel() > 0)
-            if not new.any():
-                break
-            dirs[new] = s[new]
-            known = known | new
-        dirs[~known] = n[~known]
-        ln = np.linalg.norm(dirs, axis=1, keepdims=True)
-        dirs = np.where(ln > 1e-9, dirs / np.maximum(ln, 1e-12), n)
-        idx = np.flatnonzero(inside)
-        ts = np.arange(step, march + step / 2, step)
-        pts = x[idx, None, :] + ts[None, :, None] * dirs[idx, None, :]  # (I, K, 3)
-        dd = self.grid.query(pts.reshape(-1, 3), with_grad=False).reshape(len(idx), len(ts))
-        ok = dd >= self.eps[idx, None]
-        first = np.where(ok.any(1), ok.argmax(1), len(ts) - 1)
-        x = x.copy()
-        x[idx] = pts[np.arange(len(idx)), first]
         return x
 
     def welded_with(self, xg: np.ndarray, dist: float) -> "ClothSolver":
@@ -607,7 +561,7 @@ class ClothSolver:
                 y = x + h * v
                 y[:, 1] -= h**2 * g
                 if sub == 0 and frame == close and (c.seam_pass_depth > 0 or len(deep)):
-                    x = S.push_out_with_cloth(x)  # seams closed through a shoulder (or from inside it): back out, over it
+                    x = S.push_out(x)  # seams closed through a shoulder (or from inside it): back out, over it
                     x_frame = x
                 # seam gaps shrink linearly to zero; no gravity and no friction while closing
                 target = gap0 * max(0.0, 1.0 - (frame * k + sub + 1) / (close * k))

@@ -359,24 +359,6 @@ def test_vertices_starting_deep_inside_pass_through_while_the_seams_close():
         assert (r.x[is_back, 2] > 6.0).all() if through else (r.x[is_back, 2] < -6.0).any()
 
 
-def test_inside_patches_go_out_on_the_side_of_the_cloth_around_them():
-    """``push_out_with_cloth`` (when the seams have closed): a patch of a panel that lies 2 cm
-    inside a slab's back face, while the rest of the panel is in front of the slab, goes out at
-    the front with its neighbours; the SDF normal at the patch itself (``push_out``) sends it out
-    of the back face, tearing it from the panel."""
-    pat = Pattern("sheet", {"sheet": rect("sheet", 24, 24, T=(-12, 98, 8))}, [])
-    gm = pm.garment_mesh(pat, 2.0)
-    grid = baked_grid(lambda p: np.abs(p[:, 2]) - 6.0)  # the slab |z| < 6
-    x = gm.x0.copy()
-    patch = (np.abs(x[:, 0]) < 4) & (np.abs(x[:, 1] - 110) < 4)
-    x[patch, 2] = -4.0
-    S = D.ClothSolver(gm, grid, D.DrapeConfig())
-    out = S.push_out_with_cloth(x)
-    assert patch.sum() >= 4 and (out[patch, 2] > 6.0 + 1.4).all()
-    assert np.array_equal(out[~patch], x[~patch])  # cloth outside the offset stays where it is
-    assert (S.push_out(x)[patch, 2] < -6.0).all()
-
-
 def test_sleeves_and_cuffs_get_the_thin_contact_offset():
     panels = {n: rect(n, 10, 10, T=(0, 100 + 12 * i, 0)) for i, n in enumerate(["left_sleeve_f", "right_cuff", "pant_l_cuff_f", "front"])}
     gm = pm.garment_mesh(Pattern("p", panels, []), 2.0)
