@@ -390,9 +390,8 @@ def bend_shoulders(x, pov, idx_panels, grid, sec, margin=1.5, col=1.5, min_top=1
         over = np.clip(t - arc, 0.0, 1.0)  # past the centre plane: at most 1 cm further
         pa[:, 1] = y_b + bb * np.sin(ph)
         pa[:, 2] = zcb + sign * (av * np.cos(ph) - over)
-        p[above] = pa
+        p[above] = _clear_along(pa, np.array([0.0, 0.0, sign]), grid, margin)
         x[vid] = p
-        x[vid[above]] = _clear_along(x[vid[above]], np.array([0.0, 0.0, sign]), grid, margin)
     return x
 
 
@@ -400,7 +399,7 @@ def _clear_along(p, direction, grid, margin, reach=12.0, step=0.25):
     """Points closer than ``margin`` to the body moved along ``direction`` to the first point at
     ``margin`` (at most ``reach`` cm; unchanged if none is). The quarter ellipse of
     :func:`bend_shoulders` ignores the body's shape: a GCD back bodice hinged low was bent into
-    the upper back (120 of its vertices more than 1.5 cm inside at y = 122-144), and the drape
+    the upper back (240 vertices of its two back panels more than 1.5 cm inside at y = 122-144), and the drape
     pushed them out along the SDF normal, partly at the front, tearing the panel across the shoulder."""
     d = grid.query(p, with_grad=False)
     bad = np.flatnonzero(d < margin)
