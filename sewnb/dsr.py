@@ -55,14 +55,44 @@ class Thresholds:
         return self.self_edges_1cm / self.resolution
 
 
-def body_crossings(v: np.ndarray, faces: np.ndarray, sdf_grid, tol: float = 0.1) -> int:
-    """Cloth edges that cross the body surface: of the edge's ends, quarter points and midpoint, some
-    are inside the body (SDF < -tol) and some are not (GarmentCodeData casts the edge as a ray)."""
+def crossing_edges(v: np.ndarray, faces: np.ndarray, sdf_grid, tol: float = 0.1) -> np.ndarray:
+    """(C, 2) cloth edges that cross the body surface: of the edge's ends, quarter points and
+    midpoint, some are inside the body (SDF < -tol) and some are not (GarmentCodeData casts the
+    edge as a ray)."""
     e = mesh_edges(faces)
     a, b = v[e[:, 0]], v[e[:, 1]]
     inside = np.stack([sdf_grid.query(a + t * (b - a), with_grad=False) < -tol
                        for t in (0.0, 0.25, 0.5, 0.75, 1.0)], 1)
-    return int((inside.any(1) & ~inside.all(1)).sum())
+    return e[inside.any(1) & ~inside.all(1)]
+
+
+def body_crossings(v: np.ndarray, faces: np.ndarray, sdf_grid, tol: float = 0.1) -> int:
+    """How many cloth edges cross the body surface (:func:`crossing_edges`)."""
+    return len(crossing_edges(v, faces, sdf_grid, tol))
+
+
+REGIONS = ("armpit", "shoulder", "arm", "torso", "legs")
+
+
+def body_regions(p: np.ndarray, arm: np.ndarray, crotch: float, near: float = 12.0, reach: float = 10.0) -> np.ndarray:
+    """Body region of each point, for telling where a drape crosses the body: within ``near`` cm
+    of a shoulder joint ``armpit`` (below the joint) or ``shoulder`` (above it); ``arm`` within
+    ``reach`` cm of the shoulder-elbow-wrist chain beyond the joint; ``legs`` below the crotch;
+    ``torso`` otherwise. ``arm``: (>= 3, 3) left-arm joints (:func:`sewnb.placement.arm_chain`),
+    mirrored for points at x < 0."""
+    q = np.asarray(p, float).copy()
+    q[:, 0] = np.abs(q[:, 0])
+    sh = arm[0]
+    out = np.full(len(q), "torso", dtype=object)
+    out[q[:, 1] < crotch] = "legs"
+    d_chain = np.full(len(q), np.inf)
+    for a, b in ((arm[0], arm[1]), (arm[1], arm[2])):
+        t = np.clip((q - a) @ (b - a) / max(float((b - a) @ (b - a)), 1e-12), 0.0, 1.0)
+        d_chain = np.minimum(d_chain, np.linalg.norm(q - (a + t[:, None] * (b - a)), axis=1))
+    out[(d_chain < reach) & (q[:, 0] > sh[0])] = "arm"
+    close = np.linalg.norm(q - sh, axis=1) < near
+    out[close] = np.where(q[close, 1] < sh[1], "armpit", "shoulder")
+    return out.astype(str)
 
 
 def self_intersections(v: np.ndarray, faces: np.ndarray) -> int:
@@ -90,8 +120,10 @@ def self_intersections(v: np.ndarray, faces: np.ndarray) -> int:
     return int(len(np.unique(rid[hit])))
 
 
-def check(gm, result, sdf_grid, th: Thresholds | None = None) -> dict:
-    """Failure counts and kinds of one drape (``result`` from :mod:`sewnb.drape`)."""
+def check(gm, result, sdf_grid, th: Thresholds | None = None, body=None) -> dict:
+    """Failure counts and kinds of one drape (``result`` from :mod:`sewnb.drape`), and where the
+    cloth crosses the body (``body_edges_<region>``, :func:`body_regions`; ``body``: the draped
+    body, for its arm joints)."""
     th = th or Thresholds(resolution=gm.resolution)
     row = {"vertices": gm.n_vertices, "frames": result.frames, "seconds": round(result.seconds, 2),
            "moving_fraction": result.moving_fraction, "seam_gap_max": result.seam_gap_max}
@@ -104,7 +136,15 @@ def check(gm, result, sdf_grid, th: Thresholds | None = None) -> dict:
     if not result.static:
         kinds.append("not_static")
     v, f, _ = gm.welded(result.x)
-    row["body_edges"] = body_crossings(v, f, sdf_grid, th.inside_tol)
+    cross = crossing_edges(v, f, sdf_grid, th.inside_tol)
+    row["body_edges"] = len(cross)
+    if len(cross):
+        from .placement import BodySections, arm_chain
+
+        reg = body_regions(0.5 * (v[cross[:, 0]] + v[cross[:, 1]]), arm_chain(body), BodySections(sdf_grid).crotch)
+    else:
+        reg = np.zeros(0, str)
+    row.update({f"body_edges_{r}": int((reg == r).sum()) for r in REGIONS})
     row["self_edges"] = self_intersections(v, f)
     if row["body_edges"] > th.body_edges:
         kinds.append("body_penetration")
@@ -153,7 +193,7 @@ def drape_file(path, body=None, cfg=None, out_dir=None, grid_spacing: float = 1.
         row.update(panels=pattern.n_panels, failures=["diverged"], error=str(e)[:200])
         return row
     row["panels"] = pattern.n_panels
-    row.update(check(gm, result, grid, Thresholds(resolution=cfg.resolution)))
+    row.update(check(gm, result, grid, Thresholds(resolution=cfg.resolution), body=body))
     if out_dir is not None and "diverged" not in row["failures"]:
         import trimesh
 
@@ -173,6 +213,9 @@ def summarize(rows: list[dict]) -> dict:
     out = {"samples": n, "succeeded": ok, "dsr": ok / n if n else float("nan")}
     for k in KINDS:
         out[f"fail_{k}"] = sum(1 for r in rows if k in r.get("failures", []))
+    for reg in REGIONS:  # body-penetration failures by the region with most of their crossing edges
+        out[f"penetration_{reg}"] = sum(1 for r in rows if "body_penetration" in r.get("failures", [])
+                                        and max(REGIONS, key=lambda g: r.get(f"body_edges_{g}", 0)) == reg)
     secs = [r["seconds"] for r in rows if "seconds" in r]
     if secs:
         out["seconds_median"] = float(np.median(secs))

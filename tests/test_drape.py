@@ -193,6 +193,27 @@ def test_crossing_counts_scale_with_one_over_the_resolution():
     assert dsr.Thresholds(2.0).body_edges == 17.5 and dsr.Thresholds(1.0).self_edges == 300
 
 
+def test_body_regions_name_where_the_cloth_crosses_the_body():
+    """Points by the mean_all arm joints: under the shoulder joint is the armpit, over it the
+    shoulder, along the arm (either side) the arm, below the crotch the legs, else the torso;
+    the summary files a penetration failure under the region holding most of its crossings."""
+    from sewnb.placement import BodySections, arm_chain
+
+    body = B.load_body()
+    arm = arm_chain(body)
+    sh, el, wr = arm[:3]
+    crotch = BodySections(body.grid(2.0)).crotch
+    pts = np.array([sh + [4.0, -7.0, 0.0], sh + [0.0, 6.0, 0.0], 0.5 * (el + wr), (0.5 * (el + wr)) * [-1, 1, 1],
+                    [8.0, crotch - 10.0, 0.0], [0.0, 110.0, 12.0]])
+    assert list(dsr.body_regions(pts, arm, crotch)) == ["armpit", "shoulder", "arm", "arm", "legs", "torso"]
+    rows = [{"failures": ["body_penetration"], "body_edges_armpit": 20, "body_edges_arm": 3},
+            {"failures": ["body_penetration", "seams_open"], "body_edges_legs": 30},
+            {"failures": [], "body_edges_armpit": 12},  # crossings under the threshold: not a failure
+            {"failures": ["seams_open"]}]
+    s = dsr.summarize(rows)
+    assert (s["penetration_armpit"], s["penetration_legs"], s["penetration_arm"], s["fail_body_penetration"]) == (1, 1, 0, 2)
+
+
 def test_a_garment_that_fell_off_the_body_fails_as_slid_off():
     """No floor: a top that slides off falls, and may end static, closed and uncrossed."""
     b = B.Body()

@@ -65,7 +65,7 @@ def run(args) -> int:
 
     from .. import config
     from ..body import load_body
-    from ..dsr import summarize
+    from ..dsr import REGIONS, summarize
     from ..report import emit
 
     config.setup(0, verbose=False)
@@ -113,5 +113,6 @@ def run(args) -> int:
         emit(table, title=f"drape: {args.data}")
     emit([{"metric": k, "value": v} for k, v in s.items()], title="draping success rate (DSR)",
          json_path=args.json, key="metric",
-         extra={f"sample/{t['name']}/{k}": t[k] for t in table for k in ("failures", "seconds", "drop_cm", "contact", "body_edges", "self_edges", "seam_gap", "frames")})
+         extra={**{f"sample/{t['name']}/{k}": t[k] for t in table for k in ("failures", "seconds", "drop_cm", "contact", "body_edges", "self_edges", "seam_gap", "frames")},
+                **{f"sample/{r['name']}/body_edges_{g}": r[f"body_edges_{g}"] for r in rows for g in REGIONS if f"body_edges_{g}" in r}})
     return 0
