@@ -213,9 +213,10 @@ def summarize(rows: list[dict]) -> dict:
     out = {"samples": n, "succeeded": ok, "dsr": ok / n if n else float("nan")}
     for k in KINDS:
         out[f"fail_{k}"] = sum(1 for r in rows if k in r.get("failures", []))
-    for reg in REGIONS:  # body-penetration failures by the region with most of their crossing edges
-        out[f"penetration_{reg}"] = sum(1 for r in rows if "body_penetration" in r.get("failures", [])
-                                        and max(REGIONS, key=lambda g: r.get(f"body_edges_{g}", 0)) == reg)
+    # body-penetration failures by the region with most of their crossing edges
+    main = [max(REGIONS, key=lambda g: r.get(f"body_edges_{g}", 0)) for r in rows
+            if "body_penetration" in r.get("failures", [])]
+    out.update({f"penetration_{reg}": main.count(reg) for reg in REGIONS})
     secs = [r["seconds"] for r in rows if "seconds" in r]
     if secs:
         out["seconds_median"] = float(np.median(secs))
