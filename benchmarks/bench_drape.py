@@ -15,7 +15,7 @@ import numpy as np
 import sewnb
 from sewnb import body as B
 from sewnb.config import shared_data_dir
-from sewnb.drape import ClothSolver, DrapeConfig
+from sewnb.drape import DrapeConfig, place_and_drape
 from sewnb.dsr import Thresholds, check
 from sewnb.panel_mesh import garment_mesh
 from sewnb.render import render
@@ -77,12 +77,7 @@ def main(argv=None):
         p = load_pattern(spec)
         t = time.time()
         cfg = DrapeConfig()
-        gm = garment_mesh(p, 2.0)
-        if cfg.prewrap:
-            from sewnb.placement import prewrap
-
-            gm = prewrap(gm, body, grid)
-        res = ClothSolver(gm, grid, cfg).run()
+        gm, res = place_and_drape(garment_mesh(p, 2.0), body, grid, cfg)
         total = time.time() - t
         row = check(gm, res, grid, Thresholds(resolution=2.0))
         rows.append({"what": f"drape {p.name} ({p.n_panels} panels, {gm.n_vertices} vertices, 2 cm)", "value": total, "unit": "s"})

@@ -671,34 +671,34 @@ def drape_body(panel_names, body=None, cfg: DrapeConfig | None = None):
     return body
 
 
+def place_and_drape(gm, body, grid, cfg: DrapeConfig | None = None, progress=False):
+    """Pre-wrap ``gm`` around ``body`` (if ``cfg.prewrap``, :func:`sewnb.placement.prewrap`) and
+    drape it against ``grid``; returns (the wrapped GarmentMesh, DrapeResult)."""
+    cfg = cfg or DrapeConfig()
+    if cfg.prewrap:
+        from .placement import prewrap
+
+        gm = prewrap(gm, body, grid)
+    return gm, ClothSolver(gm, grid, cfg).run(progress=progress)
+
+
 def drape(gm, body=None, cfg: DrapeConfig | None = None, progress=False) -> DrapeResult:
     """Drape a :class:`GarmentMesh` on ``body`` (default: the mean_all parametric body; the
     legs-apart pose for pants, :func:`drape_body`)."""
     cfg = cfg or DrapeConfig()
     body = drape_body(gm.panel_names, body, cfg)
-    grid = body.grid(1.0)
-    if cfg.prewrap:
-        from .placement import prewrap
-
-        gm = prewrap(gm, body, grid)
-    return ClothSolver(gm, grid, cfg).run(progress=progress)
+    return place_and_drape(gm, body, body.grid(1.0), cfg, progress)[1]
 
 
 def drape_pattern(pattern, body=None, cfg: DrapeConfig | None = None, progress=False):
     """Triangulate ``pattern`` at ``cfg.resolution``, pre-wrap it around the body (if
     ``cfg.prewrap``) and drape it; returns (GarmentMesh with the wrapped ``x0``, DrapeResult)."""
-    from dataclasses import replace
-
     from .panel_mesh import garment_mesh
 
     cfg = cfg or DrapeConfig()
     gm = garment_mesh(pattern, cfg.resolution)
     body = drape_body(gm.panel_names, body, cfg)
-    if cfg.prewrap:
-        from .placement import prewrap
-
-        gm = prewrap(gm, body, body.grid(1.0))
-    return gm, drape(gm, body, replace(cfg, prewrap=False), progress)
+    return place_and_drape(gm, body, body.grid(1.0), cfg, progress)
 
 
 # --------------------------------------------------------------------------- differentiable energy

@@ -165,7 +165,7 @@ def drape_file(path, body=None, cfg=None, out_dir=None, grid_spacing: float = 1.
     (a build failure is a failed sample). Writes the welded mesh to ``out_dir`` if given."""
     from pathlib import Path
 
-    from .drape import ClothSolver, DrapeConfig, drape_body
+    from .drape import DrapeConfig, drape_body, place_and_drape
     from .errors import SewnbError
     from .panel_mesh import garment_mesh
     from .pattern import load_pattern
@@ -183,12 +183,8 @@ def drape_file(path, body=None, cfg=None, out_dir=None, grid_spacing: float = 1.
         return row
     body = drape_body(gm.panel_names, body, cfg)
     grid = body.grid(grid_spacing)
-    if cfg.prewrap:
-        from .placement import prewrap
-
-        gm = prewrap(gm, body, grid)
     try:
-        result = ClothSolver(gm, grid, cfg).run()
+        gm, result = place_and_drape(gm, body, grid, cfg)
     except SewnbError as e:
         row.update(panels=pattern.n_panels, failures=["diverged"], error=str(e)[:200])
         return row
