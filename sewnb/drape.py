@@ -68,7 +68,7 @@ class DrapeConfig:
     resolution: float = 2.0    # cm, panel triangulation
     density: float = 0.02      # g / cm^2 (200 g/m^2)
     stretch: float = 5.0e4     # k_s, g / s^2 (softer than real cloth: PD converges in few iterations)
-    bend: float = 3.0e5        # k_b, g cm^2 / s^2: bending length sqrt(k_b / k_s) = 2.4 cm ~ the mesh size, so compressed cloth buckles in folds, not mesh-scale crumples that fold through themselves
+    bend: float = 3.0e4        # k_b, g cm^2 / s^2: gravity bending length (k_b / rho g)^(1/3) = 11.5 cm (real cloth 2-4 cm, but softer cloth crumples at the 2 cm triangle scale and folds through itself). Every 5th generated garment drapes 29/31/36/34 of 40 at k_b = 3e5/1e5/3e4/1e4 (at 3e5, 25 cm, short sleeves stood out from the arm like card and the arm root cut through them)
     seam: float = 5.0e5        # k_seam per constraint, g / s^2
     attach: float = 2.0e4      # attachment spring, g / s^2
     gravity: float = 981.0     # cm / s^2
