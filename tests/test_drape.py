@@ -458,9 +458,9 @@ def test_contact_forces_carry_a_strip_over_a_bar_by_the_capstan_law():
     so mu = 0.9 (exp = 17) holds and mu = 0.2 (exp = 1.9) slides off. The support has to
     reach the hanging cloth through the global solve (``contact_forces``); with projection
     alone the cloth falls away from the vertices on the bar (strained several times). Bending
-    is softened (1e3, a bending length of 3.7 cm under gravity) so that the ends hang straight down,
-    as the capstan law assumes (with 3e5, 25 cm, a strip this short stood out like card). Two steps per frame (``substeps=2``), over
-    three meshings (1.9, 2, 2.1 cm): with the default one 1/30 s step the cloth falls 1.1 cm
+    is softened (1e3, a bending length of 3.7 cm under gravity) so that the ends hang straight
+    down, as the capstan law assumes (with 3e5, 25 cm, a strip this short stood out like card).
+    Two steps per frame (``substeps=2``), over three meshings (1.9, 2, 2.1 cm): with the default one 1/30 s step the cloth falls 1.1 cm
     per step before the forces catch it, and the strip crept round this 3 cm bar and tore in 4
     of 6 meshings tried (the default stays 1: on garments 2 steps did worse, DrapeConfig)."""
     out = {}
