@@ -88,6 +88,7 @@ class DrapeConfig:
     free_depth: float = 1.5    # cm: vertices starting deeper than this inside the body pass through it while the seams close (0: off)
     seam_pass_depth: float = 4.0  # cm: while closing, a seam row whose gap midpoint is at most this deep inside the body (a shoulder) passes through it (0: off)
     self_distance: float = 1.5  # cm: cloth-cloth repulsion between vertices > 2 rings apart (0: off)
+    self_sided: bool = False   # cloth-cloth pairs are pushed apart along their separation at the step's start, so they cannot swap sides within a step
     weld_distance: float = 1.5  # cm: stitched pairs this close are welded (start, and when the seams have closed); 0: off
     reweld_every: int = 30     # frames: after the seams have closed, weld the pairs that came within weld_distance since (0: only once)
     prewrap: bool = True       # wrap the flat panels around the body first (sewnb.placement)
@@ -454,13 +455,22 @@ class ClothSolver:
             self._r2 = (A @ A).astype(bool).tocsr()
         return self._r2
 
-    def self_repel(self, x):
+    def self_repel(self, x, x_start=None):
         """Cloth-cloth contact: vertex pairs closer than ``self_distance`` that are not mesh
-        neighbours (> 2 rings apart) are pushed apart symmetrically to that distance."""
+        neighbours (> 2 rings apart) are pushed apart symmetrically to that distance. With
+        ``x_start`` (the step's start) and ``self_sided``, along their separation ``u`` there:
+        the half-space ``(x_j - x_i) . u >= r``, so a pair that passed through each other during
+        the step is put back on its own sides."""
         from .spatial import kdtree
 
         r = self.cfg.self_distance
         pairs = kdtree(x).query_pairs(r, output_type="ndarray")
+        sided = self.cfg.self_sided and x_start is not None
+        if sided:  # and the pairs that were that close at the step's start (they may have crossed since)
+            if getattr(self, "_start_key", None) is not x_start:
+                self._start_key, self._start_pairs = x_start, kdtree(x_start).query_pairs(r, output_type="ndarray")
+            if len(self._start_pairs):
+                pairs = np.unique(np.concatenate([pairs.reshape(-1, 2), self._start_pairs]), axis=0)
         if len(pairs) == 0:
             return x
         near = np.asarray(self._ring2()[pairs[:, 0], pairs[:, 1]]).ravel()
@@ -468,8 +478,17 @@ class ClothSolver:
         if len(pairs) == 0:
             return x
         d = x[pairs[:, 1]] - x[pairs[:, 0]]
-        ln = np.linalg.norm(d, axis=1, keepdims=True)
-        push = 0.5 * (r - ln) * d / np.maximum(ln, 1e-9)
+        if sided:
+            u = x_start[pairs[:, 1]] - x_start[pairs[:, 0]]
+            lu = np.linalg.norm(u, axis=1, keepdims=True)
+            u = np.where(lu > 1e-6, u / np.maximum(lu, 1e-12), d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-9))
+            ln = (d * u).sum(1, keepdims=True)
+            act = ln[:, 0] < r
+            pairs, u, ln = pairs[act], u[act], ln[act]
+            push = 0.5 * (r - ln) * u
+        else:
+            ln = np.linalg.norm(d, axis=1, keepdims=True)
+            push = 0.5 * (r - ln) * d / np.maximum(ln, 1e-9)
         dx = np.zeros_like(x)
         np.add.at(dx, pairs[:, 0], -push)
         np.add.at(dx, pairs[:, 1], push)
@@ -575,7 +594,7 @@ class ClothSolver:
                     rhs = rhs_fixed + S._rhs_stretch(xn) + S._rhs_bend(xn) + S.att[:, None] * att
                     xn = solve(rhs + r) if forces else solve(rhs)
                     if c.self_distance > 0:
-                        xn = S.self_repel(xn)
+                        xn = S.self_repel(xn, x)
                     keep = xn[free]
                     xs = xn
                     xn, hit = S._collide(xn, x, d_start, mu, load=budget if forces else None)

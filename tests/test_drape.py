@@ -306,6 +306,24 @@ def test_self_repulsion_separates_layers_and_spares_mesh_neighbours():
     assert r.x[top, 1].min() - r.x[~top, 1].max() > 1.0  # the solver keeps them apart too
 
 
+def test_sided_self_repulsion_puts_a_crossed_layer_back_on_its_side():
+    """A layer that passed 0.4 cm through another during a step (0.6 cm above it at the step's
+    start) goes back above it with ``self_sided``; side-blind repulsion pushes it further through."""
+    lo = rect("lo", 20, 20, T=(-10, 100.0, 10), R=(-90, 0, 0))
+    hi = rect("hi", 20, 20, T=(-10, 100.6, 10), R=(-90, 0, 0))
+    gm = pm.garment_mesh(Pattern("two", {"lo": lo, "hi": hi}, []), 2.0)
+    top = gm.panel_of_vertex == gm.panel_names.index("hi")
+    crossed = gm.x0.copy()
+    crossed[top, 1] -= 1.0  # 0.4 cm below the lower layer now
+    for sided, above in ((True, True), (False, False)):
+        sol = D.ClothSolver(gm, FAR, D.DrapeConfig(self_distance=1.5, self_sided=sided))
+        x = crossed.copy()
+        for _ in range(10):
+            x = sol.self_repel(x, gm.x0)
+        gap = x[top, 1].min() - x[~top, 1].max() if above else x[~top, 1].min() - x[top, 1].max()
+        assert gap > 1.3, (sided, gap)
+
+
 def baked_grid(fn, lo=(-30.0, 80.0, -30.0), hi=(30.0, 150.0, 30.0), h=1.0):
     """An SDFGrid of ``fn(points) -> distances`` on the box [lo, hi]."""
     lo, hi = np.array(lo), np.array(hi)
