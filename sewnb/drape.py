@@ -470,7 +470,9 @@ class ClothSolver:
             if getattr(self, "_start_key", None) is not x_start:
                 self._start_key, self._start_pairs = x_start, kdtree(x_start).query_pairs(r, output_type="ndarray")
             if len(self._start_pairs):
-                pairs = np.unique(np.concatenate([pairs.reshape(-1, 2), self._start_pairs]), axis=0)
+                V = np.int64(len(x))
+                key = np.union1d(pairs[:, 0] * V + pairs[:, 1], self._start_pairs[:, 0] * V + self._start_pairs[:, 1])
+                pairs = np.stack([key // V, key % V], 1)
         if len(pairs) == 0:
             return x
         near = np.asarray(self._ring2()[pairs[:, 0], pairs[:, 1]]).ravel()
