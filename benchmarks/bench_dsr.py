@@ -7,7 +7,10 @@ The family of a sample is ``design.meta.family`` of its ``*_design_params.yaml``
 generator) or, for GarmentCodeData samples (specification only), guessed from panel names:
 pants panels -> ``pants`` (``jumpsuit`` with a bodice), a bodice (``*torso``) with a skirt ->
 ``dress``, a bodice alone -> ``top``, otherwise ``skirt``. Prints samples, successes and the
-count of each failure kind per family (a sample may fail several ways).
+count of each failure kind per family (a sample may fail several ways), each body-penetration
+failure under the body region holding most of its crossing edges (``pen_<region>``, as
+``sewnb.dsr.summarize`` files them), and the median seconds per garment. Later ``--json`` files
+override earlier ones sample by sample (a re-run of some samples replaces their rows).
 """
 from __future__ import annotations
 
@@ -16,7 +19,9 @@ import json
 from collections import defaultdict
 from pathlib import Path
 
-from sewnb.dsr import KINDS
+import numpy as np
+
+from sewnb.dsr import KINDS, REGIONS
 from sewnb.report import emit
 
 
@@ -58,23 +63,33 @@ def main(argv=None):
     for s in find_specs(args.data):
         name = s.parent.name if s.name.endswith("_specification.json") else s.stem
         fam[name] = family_of(s)
-    rows = defaultdict(lambda: {"samples": 0, "succeeded": 0, **{k: 0 for k in KINDS}})
+    pen = [f"pen_{g}" for g in REGIONS]
+    rows = defaultdict(lambda: {"samples": 0, "succeeded": 0, **{k: 0 for k in KINDS}, **{k: 0 for k in pen}})
+    secs = defaultdict(list)
     for key, val in res.items():
         if not (key.startswith("sample/") and key.endswith("/failures")):
             continue
         name = key.split("/")[1]
-        r = rows[fam.get(name, "?")]
+        f = fam.get(name, "?")
+        r = rows[f]
         r["samples"] += 1
         kinds = [] if val in ("-", "") else str(val).split(",")
         r["succeeded"] += not kinds
         for k in kinds:
             r[k] += 1
+        if "body_penetration" in kinds:
+            r[f"pen_{max(REGIONS, key=lambda g: res.get(f'sample/{name}/body_edges_{g}', 0))}"] += 1
+        if f"sample/{name}/seconds" in res:
+            secs[f].append(float(res[f"sample/{name}/seconds"]))
     table = []
     for f in sorted(rows):
         r = rows[f]
-        table.append({"family": f, **r, "dsr": r["succeeded"] / max(r["samples"], 1)})
-    tot = {k: sum(r[k] for r in rows.values()) for k in ["samples", "succeeded", *KINDS]}
-    table.append({"family": "all", **tot, "dsr": tot["succeeded"] / max(tot["samples"], 1)})
+        table.append({"family": f, **r, "dsr": r["succeeded"] / max(r["samples"], 1),
+                      "seconds_median": float(np.median(secs[f])) if secs[f] else float("nan")})
+    tot = {k: sum(r[k] for r in rows.values()) for k in ["samples", "succeeded", *KINDS, *pen]}
+    every = [t for v in secs.values() for t in v]
+    table.append({"family": "all", **tot, "dsr": tot["succeeded"] / max(tot["samples"], 1),
+                  "seconds_median": float(np.median(every)) if every else float("nan")})
     emit(table, title=f"DSR per family: {args.data}", json_path=args.out, key="family")
     return 0
 

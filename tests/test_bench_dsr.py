@@ -1,0 +1,36 @@
+"""benchmarks/bench_dsr.py: per-family DSR from `sewnb drape --json` reports."""
+import importlib.util
+import json
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def load_bench():
+    spec = importlib.util.spec_from_file_location("bench_dsr", ROOT / "benchmarks" / "bench_dsr.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_families_kinds_regions_and_later_reports_override(tmp_path):
+    panels = {"a": ["skirt_front", "skirt_back"], "b": ["left_ftorso", "skirt_front"], "c": ["pant_f_l"]}
+    for name, names in panels.items():
+        (tmp_path / "data" / name).mkdir(parents=True)
+        (tmp_path / "data" / name / f"{name}_specification.json").write_text(
+            json.dumps({"pattern": {"panels": {n: {} for n in names}}}))
+    first = {"sample/a/failures": "-", "sample/a/seconds": 2.0,
+             "sample/b/failures": "body_penetration,seams_open", "sample/b/seconds": 10.0,
+             "sample/b/body_edges_armpit": 20, "sample/b/body_edges_legs": 3,
+             "sample/c/failures": "self_intersection", "sample/c/seconds": 4.0}
+    again = {"sample/c/failures": "-", "sample/c/seconds": 6.0}  # c re-draped
+    for f, d in (("one.json", first), ("two.json", again)):
+        (tmp_path / f).write_text(json.dumps(d))
+    out = tmp_path / "fam.json"
+    assert load_bench().main(["--data", str(tmp_path / "data"), "--json", str(tmp_path / "one.json"),
+                              "--json", str(tmp_path / "two.json"), "--out", str(out)]) == 0
+    r = json.loads(out.read_text())
+    assert r["all/samples"] == 3 and r["all/succeeded"] == 2 and r["all/self_intersection"] == 0
+    assert r["dress/body_penetration"] == 1 and r["dress/seams_open"] == 1 and r["dress/pen_armpit"] == 1
+    assert r["all/pen_legs"] == 0 and r["pants/succeeded"] == 1 and r["skirt/dsr"] == 1.0
+    assert r["all/seconds_median"] == 6.0
