@@ -88,7 +88,7 @@ class DrapeConfig:
     free_depth: float = 1.5    # cm: vertices starting deeper than this inside the body pass through it while the seams close (0: off)
     seam_pass_depth: float = 4.0  # cm: while closing, a seam row whose gap midpoint is at most this deep inside the body (a shoulder) passes through it (0: off)
     self_distance: float = 1.5  # cm: cloth-cloth repulsion between vertices > 2 rings apart (0: off)
-    self_sided: bool = False   # cloth-cloth pairs are pushed apart along their separation at the step's start, so they cannot swap sides within a step
+    self_sided: bool = False   # cloth-cloth pairs are pushed apart along their separation at the step's start, so they cannot swap sides within a step. Off: on the first 179 GCD garments 135 vs 133 succeed (13 gained, 11 lost: chaos), self_intersection 25 vs 26
     weld_distance: float = 1.5  # cm: stitched pairs this close are welded (start, and when the seams have closed); 0: off
     reweld_every: int = 30     # frames: after the seams have closed, weld the pairs that came within weld_distance since (0: only once)
     prewrap: bool = True       # wrap the flat panels around the body first (sewnb.placement)

@@ -17,6 +17,11 @@ closed and never have to cross the body:
 * ``r(s) = max(W(s) / 2 pi, R_body(s) + margin)``: ``W(s)`` is the summed panel width of the
   group at that height (the garment's girth there), ``R_body`` the radius of a disc with the
   area of the body's cross-section (arms: the round cones; legs: sections of the SDF grid);
+* where a sleeve group's girth is shorter than that circle (a cuff smaller than the arm), arc
+  length leaves its seams open across the limb, and closing them drags the cloth through it;
+  ``WrapConfig.fill_tight`` instead stretches ``u`` by ``P / W`` (at most that factor, tapering
+  to none for the short girths of a sleeve cap's top), so the ring starts closed and evenly
+  stretched;
 * the torso instead uses an ellipse, half-axes the section's half-width and half-depth plus
   ``margin``, scaled up until its perimeter is the girth (``WrapConfig.ellipse``; a torso is
   wider than deep, so the circle of its area cut into the body at the sides);
@@ -52,6 +57,7 @@ class WrapConfig:
     blend: float = 6.0         # cm: pants blend from the leg wrap to the torso wrap over +-blend around the crotch
     centre_sleeves: bool = True  # centre each sleeve panel's width on the arm axis before wrapping (_centre_across)
     armhole_fit: bool = True   # slide and turn each wrapped sleeve along/about its arm onto the bodice's armhole (fit_along_axis)
+    fill_tight: float = 0.0    # (> 1) where a group's girth is shorter than the wrap's perimeter (a cuff smaller than the arm), stretch it round the whole perimeter instead of leaving its seams open across the limb, by at most this factor (arms only; 0: off)
 
 
 # --------------------------------------------------------------------------- body sections
@@ -258,7 +264,8 @@ def _ellipse_around(phi0, u, A, B, n=257):
     return phi[k] + frac * dphi
 
 
-def _wrap(p, pid, normals, axis_fn, e, w, radius_fn, bins, slope=0.35, monotone_above=None, ellipse_fn=None):
+def _wrap(p, pid, normals, axis_fn, e, w, radius_fn, bins, slope=0.35, monotone_above=None, ellipse_fn=None,
+          fill=False):
     """Wrap points ``p`` (N, 3) of panels ``pid`` around the axis ``axis_fn(s)`` (direction e),
     ``w`` the lateral direction of the group (across the body); returns the wrapped points.
     Each panel keeps the direction it faces (angle phi0 of its outward normal about the axis:
@@ -297,6 +304,10 @@ def _wrap(p, pid, normals, axis_fn, e, w, radius_fn, bins, slope=0.35, monotone_
         B = np.interp(s, centres, _limit_slope(f * B0, inside, step, up))
     else:
         A = B = np.interp(s, centres, _limit_slope(np.maximum(Wb / (2 * np.pi), radius_fn(centres)), inside, step, up))
+    if fill:  # a girth W short of the perimeter P is stretched by P / W to go all round, up to
+        # ``fill``; shorter girths (a sleeve cap's top) less and less, back to none at 2 fill - 1
+        q = _ellipse_perimeter(A, B) / np.maximum(np.interp(s, centres, Wb), 1e-9)
+        u = u * np.clip(np.where(q <= fill, q, 2 * fill - q), 1.0, None)
     ph = _ellipse_around(phi0, u, A, B)
     return a + (A * np.sin(ph))[:, None] * w + (B * np.cos(ph))[:, None] * zh
 
@@ -500,7 +511,7 @@ def prewrap(gm, body=None, grid=None, cfg: WrapConfig | None = None):
             # may place a sleeve half with its top seam on the arm's line, not its middle)
             s_arm = (p - sh) @ ep
             p = _centre_across(p, pov[m], s_arm, (p - sh) @ w, np.zeros(len(p)), w, bins - 50.0)
-        x[m] = _wrap(p, pov[m], normals, arm_axis, ep, w, arm_r, bins - 50.0)
+        x[m] = _wrap(p, pov[m], normals, arm_axis, ep, w, arm_r, bins - 50.0, fill=cfg.fill_tight)
         # the wrap ran about ep, the arm's direction in the panels' plane (so that s and u are
         # in-plane coordinates); turn it about the shoulder onto the arm itself (the A-pose arm
         # points ~7 degrees out of GarmentCode's sleeve plane: 6 cm off at the wrist)

@@ -197,6 +197,36 @@ def test_sleeve_halves_are_centred_on_the_arm(grid):
     assert counts[False] > 500 and counts[True] < 50, counts
 
 
+def test_a_cuff_smaller_than_the_arm_is_stretched_round_it(grid):
+    """The cuffs of rand_C9UX1TVDVP (23 cm round) are shorter than the wrap's perimeter about the
+    arm (girth + margin, ~40 cm): wrapped at arc length, their side seams start open across the arm
+    (7.5 cm; the closing then dragged them through it: 5x stretched edges, 21 crossing edges); with
+    ``fill_tight`` they go all round, stretched evenly by at most that factor."""
+    from sewnb.config import shared_data_dir
+    from sewnb.pattern import load_pattern
+
+    d = shared_data_dir()
+    f = None if d is None else d / "gcd_samples" / "rand_C9UX1TVDVP" / "rand_C9UX1TVDVP_specification.json"
+    if f is None or not f.exists():
+        pytest.skip("shared/data is absent")
+    pat = load_pattern(f)
+    keep = ("left_sleeve_f", "left_sleeve_b", "sl_left_cuff_f", "sl_left_cuff_b")
+    sub = Pattern("sleeve", {k: pat.panels[k] for k in keep},
+                  [s for s in pat.stitches if s.a[0] in keep and s.b[0] in keep])
+    gm = pm.garment_mesh(sub, 2.0)
+    cuff = np.isin(gm.panel_of_vertex, [gm.panel_names.index(k) for k in keep[2:]])
+    rows = cuff[gm.seams[:, 0]] & cuff[gm.seams[:, 1]] & cuff[gm.seams[:, 2]]  # the cuff's own side seams
+    e = gm.edges()
+    rest = np.linalg.norm(gm.rest2d[e[:, 0]] - gm.rest2d[e[:, 1]], axis=1)
+    gaps, stretch = {}, {}
+    for fill in (0.0, 1.6):
+        x = P.prewrap(gm, B.load_body(), grid, P.WrapConfig(fill_tight=fill)).x0
+        gaps[fill] = seam_gaps(gm, x)[rows].max()
+        stretch[fill] = (np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1) / rest)[cuff[e[:, 0]]].max()
+    assert rows.any() and gaps[0.0] > 6.0 and gaps[1.6] < 0.4 * gaps[0.0], gaps  # 7.5 -> 2.5 cm (the fill is capped)
+    assert stretch[1.6] < 1.6 * 1.25, stretch  # the fill factor, plus the wrap's own distortion
+
+
 def test_shoulder_bend_keeps_a_low_hinged_back_bodice_outside_the_body(grid, monkeypatch):
     """A GCD dress whose back bodice the shoulder bend hinged low: its quarter ellipse ran into
     the upper back (240 vertices more than 1.5 cm inside the body); ``_clear_along`` moves bent
