@@ -265,7 +265,7 @@ def _ellipse_around(phi0, u, A, B, n=257):
 
 
 def _wrap(p, pid, normals, axis_fn, e, w, radius_fn, bins, slope=0.35, monotone_above=None, ellipse_fn=None,
-          fill=False):
+          fill: float = 0.0):
     """Wrap points ``p`` (N, 3) of panels ``pid`` around the axis ``axis_fn(s)`` (direction e),
     ``w`` the lateral direction of the group (across the body); returns the wrapped points.
     Each panel keeps the direction it faces (angle phi0 of its outward normal about the axis:
@@ -277,7 +277,8 @@ def _wrap(p, pid, normals, axis_fn, e, w, radius_fn, bins, slope=0.35, monotone_
     limited to ``slope`` (abrupt radius changes would shear the cloth) and above
     ``monotone_above`` it does not shrink upwards (bodice straps keep the angle of the chest
     below them). ``ellipse_fn(s) -> (A, B)`` gives the half-axes across and deep, both scaled
-    up where the girth exceeds the perimeter."""
+    up where the girth exceeds the perimeter. ``fill`` (> 1): where the girth falls short of the
+    perimeter, ``u`` is stretched to go all round (``WrapConfig.fill_tight``)."""
     a0 = axis_fn(np.zeros(1))[0]
     s = (p - a0) @ e
     a = axis_fn(s)
