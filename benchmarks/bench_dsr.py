@@ -8,9 +8,10 @@ generator) or, for GarmentCodeData samples (specification only), guessed from pa
 pants panels -> ``pants`` (``jumpsuit`` with a bodice), a bodice (``*torso``) with a skirt ->
 ``dress``, a bodice alone -> ``top``, otherwise ``skirt``. Prints samples, successes and the
 count of each failure kind per family (a sample may fail several ways), each body-penetration
-failure under the body region holding most of its crossing edges (``pen_<region>``, as
-``sewnb.dsr.summarize`` files them), and the median seconds per garment. Later ``--json`` files
-override earlier ones sample by sample (a re-run of some samples replaces their rows).
+failure under the body region holding most of its crossing edges (``pen_<region>``, by
+``sewnb.dsr.main_region`` as ``sewnb.dsr.summarize`` files them), and the median seconds per
+garment. Later ``--json`` files override earlier ones sample by sample (a re-run of some samples
+replaces their rows).
 """
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sewnb.dsr import KINDS, REGIONS
+from sewnb.dsr import KINDS, REGIONS, main_region
 from sewnb.report import emit
 
 
@@ -78,7 +79,7 @@ def main(argv=None):
         for k in kinds:
             r[k] += 1
         if "body_penetration" in kinds:
-            r[f"pen_{max(REGIONS, key=lambda g: res.get(f'sample/{name}/body_edges_{g}', 0))}"] += 1
+            r[f"pen_{main_region(res, f'sample/{name}/body_edges_')}"] += 1
         if f"sample/{name}/seconds" in res:
             secs[f].append(float(res[f"sample/{name}/seconds"]))
     table = []

@@ -74,6 +74,12 @@ def body_crossings(v: np.ndarray, faces: np.ndarray, sdf_grid, tol: float = 0.1)
 REGIONS = ("armpit", "shoulder", "arm", "torso", "legs")
 
 
+def main_region(row, prefix: str = "body_edges_") -> str:
+    """The region with most body-crossing edges in ``row`` (a mapping with ``<prefix><region>``
+    counts; the first of :data:`REGIONS` on a tie): where a body-penetration failure is filed."""
+    return max(REGIONS, key=lambda g: row.get(f"{prefix}{g}", 0))
+
+
 def body_regions(p: np.ndarray, arm: np.ndarray, crotch: float, near: float = 12.0, reach: float = 10.0) -> np.ndarray:
     """Body region of each point, for telling where a drape crosses the body: within ``near`` cm
     of a shoulder joint ``armpit`` (below the joint) or ``shoulder`` (above it); ``arm`` within
@@ -210,8 +216,7 @@ def summarize(rows: list[dict]) -> dict:
     for k in KINDS:
         out[f"fail_{k}"] = sum(1 for r in rows if k in r.get("failures", []))
     # body-penetration failures by the region with most of their crossing edges
-    main = [max(REGIONS, key=lambda g: r.get(f"body_edges_{g}", 0)) for r in rows
-            if "body_penetration" in r.get("failures", [])]
+    main = [main_region(r) for r in rows if "body_penetration" in r.get("failures", [])]
     out.update({f"penetration_{reg}": main.count(reg) for reg in REGIONS})
     secs = [r["seconds"] for r in rows if "seconds" in r]
     if secs:
