@@ -6,7 +6,8 @@ default grid), with the exact field and with a decoder of the tutorial VAE's siz
 
 The MLP rows use the tutorial preset's FiLM decoder with random weights, added to a circle SDF
 so the zero level is one closed loop of realistic length (timing does not depend on training);
-with ``--checkpoint NAME`` a trained VAE from ``sewnb.checkpoints`` decodes real latents.
+with ``--checkpoint NAME`` a trained VAE from ``sewnb.checkpoints`` decodes the encoder's latents of
+the first real GCD panels (random ones if shared/data is absent).
 ``--recovery`` meshes every panel of ``shared/data/gcd_samples`` with the exact field and counts
 vertices recovered by UDF descent + DBSCAN (within 1e-4 normalized units) and the loop IoU, then
 converts each mesh to a GarmentCode panel (``mesh_to_panel``): panel IoU in cm, edge-count
@@ -32,31 +33,45 @@ def mlp_field(batch: int, checkpoint: str | None):
     from sewnb.vae_train import preset_config
 
     if checkpoint:
-        from sewnb import checkpoints
+        from sewnb import checkpoints, vae_eval, vae_train
 
-        vae, _ = checkpoints.load(checkpoint, build_vae)
-        z = torch.randn(batch, vae.z_dim) * 0.5
-        return vae.field_fn(z), "vae checkpoint"
+        vae, info = checkpoints.load(checkpoint, build_vae)
+        files = spec_files()
+        if not files:
+            return vae.field_fn(torch.randn(batch, vae.z_dim) * 0.5), "vae checkpoint, random latents"
+        items = []
+        for f in files:  # the encoder's latents of the first `batch` real GCD panels (never trained on)
+            items += vae_train.load_items([f])
+            if len(items) >= batch:
+                break
+        z = vae_eval.encode(vae, vae_eval.panel_dataset(items[:batch], info.config))
+        return vae.field_fn(z), "vae checkpoint, GCD panels' latents"
     vae = PanelVAE(preset_config("tutorial")["model"]).eval()
     z = torch.randn(batch, vae.z_dim)
     fn = vae.field_fn(z)
 
-    def field(x):
-        r = x.norm(dim=-1) - 0.6
-        return torch.stack([r, (x - 0.6).norm(dim=-1)], -1) + 0.01 * fn(x)
+    def field(x, rows=None):
+        c = x.norm(dim=-1) - 0.6
+        return torch.stack([c, (x - 0.6).norm(dim=-1)], -1) + 0.01 * fn(x, rows)
+    field.accepts_rows = True
     return field, "tutorial-size MLP"
 
 
-def demo_panels(n: int):
+def spec_files() -> list:
     root = sewnb.config.shared_data_dir()
-    if root is not None and (root / "gcd_samples").is_dir():
-        from sewnb.pattern import load_pattern
+    if root is None or not (root / "gcd_samples").is_dir():
+        return []
+    return sorted((root / "gcd_samples").glob("*/*_specification.json"))
 
-        out = []
-        for f in sorted((root / "gcd_samples").glob("*/*_specification.json")):
-            out += list(load_pattern(f).panels.values())
-            if len(out) >= n:
-                return out[:n], "GCD panels"
+
+def demo_panels(n: int):
+    from sewnb.pattern import load_pattern
+
+    out = []
+    for f in spec_files():
+        out += list(load_pattern(f).panels.values())
+        if len(out) >= n:
+            return out[:n], "GCD panels"
     return [F.demo_panel(f"p{i}") for i in range(n)], "demo panel"
 
 
@@ -98,10 +113,9 @@ def recovery_rows(resolution: int, every: int = 1):
 
     from sewnb.pattern import load_pattern
 
-    root = sewnb.config.shared_data_dir()
-    if root is None:
+    files = spec_files()[::every]
+    if not files:
         raise SystemExit("shared/data is absent: --recovery needs gcd_samples")
-    files = sorted((root / "gcd_samples").glob("*/*_specification.json"))[::every]
     n_panels = n_vert = n_ok = n_bad_panels = n_same_edges = n_selfx = 0
     ious, panel_ious, t_mesh = [], [], 0.0
     for f in tqdm(files, desc="recovery", unit="pattern"):

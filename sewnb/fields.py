@@ -359,16 +359,27 @@ class ExactField:
         dp = ((x - o[j]) ** 2).sum(-1).clamp_min(1e-24).sqrt()
         return torch.stack([dc, dp], -1)
 
-    def __call__(self, x):
+    accepts_rows = True  # see sewnb.meshing: ``field(x (R, C, 2), rows (R,))``
+
+    def __call__(self, x, rows=None):
+        """``x (B, N, 2) -> (B, N, 2)``; with ``rows``, row r of x holds queries of panel ``rows[r]``."""
         import torch
 
-        if x.shape[0] != self.n_panels:
-            from .errors import ConfigError
+        from .errors import ConfigError
 
-            raise ConfigError(f"ExactField holds {self.n_panels} panels but got a batch of {x.shape[0]}")
+        if rows is None:
+            if x.shape[0] != self.n_panels:
+                raise ConfigError(f"ExactField holds {self.n_panels} panels but got a batch of {x.shape[0]}")
+            rows = torch.arange(self.n_panels)
+        elif len(rows) != x.shape[0] or (len(rows) and not 0 <= int(rows.min()) <= int(rows.max()) < self.n_panels):
+            raise ConfigError(f"ExactField holds {self.n_panels} panels; rows must index them, one per row of x")
         if self._lines is None or len(self._lines) != self.n_panels:
             self._lines = [Polyline(p) for p in self.polygons]
-        return torch.stack([self._one(x[i], self._lines[i], self.endpoints[i]) for i in range(len(x))])
+        out = x.new_zeros(x.shape[:-1] + (2,))
+        for i in torch.unique(rows).tolist():  # all rows of one panel in one call
+            r = torch.nonzero(rows == i).ravel()
+            out[r] = self._one(x[r].reshape(-1, 2), self._lines[i], self.endpoints[i]).reshape(len(r), -1, 2)
+        return out
 
 
 # ----------------------------------------------------------------------------- dataset cache

@@ -12,7 +12,9 @@
 4. Eq. 7, differentiable vertices: ``v = v0 - n0 (d_c(v0; z) - d_c(v0; z).detach())`` gives
    ``∂v/∂z = -n0 ∂d_c/∂z`` (MeshSDF's surrogate, no custom autograd function).
 
-All field evaluations are batched over panels: ``field_fn(x (B,N,2)) -> (B,N,2)``.
+All field evaluations are batched over panels: ``field_fn(x (B,N,2)) -> (B,N,2)``; a field that
+sets ``accepts_rows`` is called as ``field_fn(x (R,C,2), rows (R,))`` with short rows of one panel
+each (``rows[r]`` its panel), which wastes less on padding.
 """
 from __future__ import annotations
 
@@ -81,12 +83,37 @@ def grid_mesh(resolution: int = DEFAULT_RESOLUTION):
     return verts, faces
 
 
-def _pad(x_list) -> np.ndarray:
-    """Ragged point sets -> one zero-padded (B, max n, 2) batch."""
-    X = np.zeros((len(x_list), max(1, max(len(x) for x in x_list)), 2))
-    for i, x in enumerate(x_list):
-        X[i, : len(x)] = x
-    return X
+PACK_ROWS = 256  # points per row when a field takes ``rows`` (see :func:`_pack`)
+
+
+def _pack(field_fn, x_list):
+    """Ragged per-panel point sets -> one query batch ``X (R, C, 2)``, the panel of each row
+    (``None`` for a plain field) and the flat offset of each panel's points in ``X``.
+
+    A field with ``accepts_rows`` (``field_fn(X, rows)``, row r belongs to panel ``rows[r]``) gets
+    rows of :data:`PACK_ROWS` points of one panel each, so padding is at most one row's tail per
+    panel; any other field gets one zero-padded row per panel (the longest set sets the width,
+    about 40 % padding for the fine grid bands of a mixed batch).
+    """
+    n = np.array([len(x) for x in x_list], dtype=int)
+    if getattr(field_fn, "accepts_rows", False):
+        C = PACK_ROWS
+        k = np.maximum(1, -(-n // C))
+        rows = np.repeat(np.arange(len(n)), k)
+    else:
+        C, k, rows = max(1, int(n.max(initial=1))), np.ones(len(n), int), None
+    starts = np.r_[0, np.cumsum(k)[:-1]] * C
+    X = np.zeros((int(k.sum()), C, 2))
+    flat = X.reshape(-1, 2)
+    for s0, x in zip(starts, x_list):
+        flat[s0: s0 + len(x)] = x
+    return X, rows, starts
+
+
+def _call(field_fn, xt, rows):
+    import torch
+
+    return field_fn(xt) if rows is None else field_fn(xt, torch.as_tensor(rows, dtype=torch.long))
 
 
 def _eval_with_grad(field_fn, x_list, dtype, channel_list):
@@ -99,24 +126,26 @@ def _eval_with_grad(field_fn, x_list, dtype, channel_list):
     """
     import torch
 
+    X, rows, starts = _pack(field_fn, x_list)
     with torch.enable_grad():
-        xt = torch.tensor(_pad(x_list), dtype=dtype, requires_grad=True)
-        out = field_fn(xt)
-        ch = torch.zeros(xt.shape[:2], dtype=torch.long)
-        for i, c in enumerate(channel_list):
-            ch[i, : len(c)] = torch.as_tensor(c, dtype=torch.long)
-        g, = torch.autograd.grad(out.gather(-1, ch.unsqueeze(-1)).sum(), xt)
-    out, g = (t.detach().double().numpy() for t in (out, g))
-    return [(out[i, : len(x)], g[i, : len(x)]) for i, x in enumerate(x_list)]
+        xt = torch.tensor(X, dtype=dtype, requires_grad=True)
+        out = _call(field_fn, xt, rows)
+        ch = torch.zeros(X.shape[0] * X.shape[1], dtype=torch.long)
+        for s0, c in zip(starts, channel_list):
+            ch[s0: s0 + len(c)] = torch.as_tensor(c, dtype=torch.long)
+        g, = torch.autograd.grad(out.reshape(-1, 2).gather(-1, ch.unsqueeze(-1)).sum(), xt)
+    out, g = (t.detach().double().numpy().reshape(-1, 2) for t in (out, g))
+    return [(out[s0: s0 + len(x)], g[s0: s0 + len(x)]) for s0, x in zip(starts, x_list)]
 
 
 def _eval(field_fn, x_list, dtype):
     """One batched forward pass (no grad) at ragged point sets -> per panel values (n,2)."""
     import torch
 
+    X, rows, starts = _pack(field_fn, x_list)
     with torch.no_grad():
-        out = field_fn(torch.tensor(_pad(x_list), dtype=dtype)).double().numpy()
-    return [out[i, : len(x)] for i, x in enumerate(x_list)]
+        out = _call(field_fn, torch.tensor(X, dtype=dtype), rows).double().numpy().reshape(-1, 2)
+    return [out[s0: s0 + len(x)] for s0, x in zip(starts, x_list)]
 
 
 def grid_values(field_fn, batch_size: int, resolution: int, dtype, eps: float, coarse: int = 4):

@@ -44,6 +44,24 @@ def test_exact_field_meshes_random_polygons():
         assert len(m.edge_polyline(0)) >= 2
 
 
+def test_rows_packing_meshes_like_one_padded_row_per_panel(monkeypatch):
+    """A field with ``accepts_rows`` gets short rows of one panel each; a plain callable one padded
+    row per panel: the same values, so the same meshes."""
+    rng = np.random.default_rng(1)
+    polys = [random_polygon(rng, n) for n in (4, 9, 6)]
+    field = F.ExactField([(p, p) for p in polys])
+    x = torch.rand(3, 40, 2) * 2 - 1
+    assert torch.allclose(field(x[[2, 0]], torch.tensor([2, 0])), field(x)[[2, 0]])
+    with pytest.raises(Exception, match="rows"):
+        field(x, torch.tensor([0, 3, 1]))
+    monkeypatch.setattr(M, "PACK_ROWS", 64)  # many rows per panel at this resolution
+    packed = M.extract_meshes(field, 3, resolution=48)
+    padded = M.extract_meshes(lambda q: field(q), 3, resolution=48)
+    for a, b in zip(packed, padded):
+        assert np.array_equal(a.loop, b.loop) and np.allclose(a.vertices, b.vertices, atol=1e-6)
+        assert np.allclose(a.centres, b.centres, atol=1e-6)
+
+
 def test_empty_field_gives_empty_mesh():
     far = np.array([[5.0, 5.0], [6.0, 5.0], [6.0, 6.0]])
     m = M.extract_meshes(F.ExactField([(far, far)]), 1, resolution=16)[0]

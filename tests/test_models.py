@@ -90,6 +90,12 @@ def test_vae_shapes_field_fn_and_conditioning():
     # z must reach the decoder: a different latent gives a different field (FiLM in every layer)
     torch.nn.init.normal_(vae.decoder.film[-1].weight, std=0.1)
     assert (vae.decode(x, mu) - vae.decode(x, mu + 1.0)).abs().max() > 1e-3
+    # field_fn folds FiLM into the weights: the same field, also for rows of queries of one panel each
+    fn, out = vae.field_fn(mu), vae.decode(x, mu)
+    assert fn.accepts_rows and torch.allclose(fn(x), out, atol=1e-5)
+    rows = torch.tensor([1, 0, 1, 0])
+    packed = fn(torch.stack([x[1, :50], x[0, :50], x[1, 50:], x[0, 50:]]), rows)
+    assert torch.allclose(packed, torch.stack([out[1, :50], out[0, :50], out[1, 50:], out[0, 50:]]), atol=1e-5)
     pred, pred_grad, mu2, _ = vae(bd, x, x[:, :10])
     assert torch.allclose(mu2, mu) and torch.allclose(pred_grad, pred[:, :10], atol=1e-6)
 

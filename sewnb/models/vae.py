@@ -100,6 +100,27 @@ class FiLMDecoder(nn.Module):
             h = self.act(lin(h) * (1.0 + mod[:, i, 0]) + mod[:, i, 1])
         return self.out(h)
 
+    def folded(self, z: torch.Tensor) -> list:
+        """FiLM folded into each layer's weights, per panel: ``(W h + c)(1 + g) + b =
+        h (W^T diag(1 + g)) + (c (1 + g) + b)``, as ``[(bias (B, 1, H), weight (B, H_in, H))]``.
+
+        The same function as :meth:`forward` up to float rounding, with one fused ``baddbmm`` per
+        layer instead of a matmul and two passes over every query's hidden vector (inference).
+        """
+        mod = self.modulation(z)
+        out = []
+        for i, lin in enumerate(self.layers):
+            s = 1.0 + mod[:, i, 0]                                   # (B, 1, H)
+            out.append((lin.bias * s + mod[:, i, 1], lin.weight.t().unsqueeze(0) * s))
+        return out
+
+    def forward_folded(self, x: torch.Tensor, folded: list) -> torch.Tensor:
+        """:meth:`forward` with the weights of :meth:`folded`: x (B, N, 2) -> (B, N, 2)."""
+        h = fourier_features(x, self.n_freq)
+        for bias, weight in folded:
+            h = self.act(torch.baddbmm(bias, h, weight))
+        return self.out(h)
+
 
 class PanelVAE(nn.Module):
     """Boundary points (B, Nb, 2) -> mu, logvar (B, z_dim); decoder f(x, z) -> (B, N, 2)."""
@@ -141,12 +162,16 @@ class PanelVAE(nn.Module):
 
     def field_fn(self, z: torch.Tensor):
         """Callable ``x (B, N, 2) -> (B, N, 2)`` for fixed latents ``z`` (B, D): plugs into
-        :func:`sewnb.meshing.extract_meshes`. Differentiable in x (and in z)."""
-        mod = self.decoder.modulation(z)
+        :func:`sewnb.meshing.extract_meshes`. Differentiable in x (and in z). Uses the folded
+        FiLM weights (:meth:`FiLMDecoder.folded`); training uses :meth:`FiLMDecoder.forward`.
+        ``fn(x, rows)`` takes rows of queries of panel ``rows[r]`` each (``accepts_rows``)."""
+        folded = self.decoder.folded(z)
 
-        def fn(x: torch.Tensor) -> torch.Tensor:
-            return self.decoder(x, mod=mod)
+        def fn(x: torch.Tensor, rows: torch.Tensor | None = None) -> torch.Tensor:
+            return self.decoder.forward_folded(x, folded if rows is None else
+                                               [(b[rows], w[rows]) for b, w in folded])
 
+        fn.accepts_rows = True
         return fn
 
 
