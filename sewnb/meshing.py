@@ -224,16 +224,40 @@ def _largest_component(faces: np.ndarray) -> tuple[np.ndarray, int]:
     return faces[flab == keep], int((counts > 0).sum() - 1)
 
 
-def weld(verts: np.ndarray, faces: np.ndarray, tol: float):
+def _compact(idx: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(idx, return_inverse=True)`` for indices in ``[0, n)`` by counting (O(n), ~20x faster)."""
+    mark = np.zeros(n, bool)
+    mark[idx.ravel()] = True
+    return np.flatnonzero(mark), (np.cumsum(mark) - 1)[idx]
+
+
+def weld(verts: np.ndarray, faces: np.ndarray, tol: float, moved: np.ndarray | None = None):
     """Merge vertices closer than ``tol`` (projection sends several to one corner), drop
-    degenerate faces and unused vertices. Returns (vertices, faces)."""
+    degenerate faces and unused vertices. Returns (vertices, faces).
+
+    ``moved`` (optional): the only vertices that may lie within ``tol`` of another (the projected
+    ones; unmoved grid vertices are a cell apart), so pairs are searched among them and between
+    them and the rest -- the same pairs as a search over all vertices.
+    """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
     from .spatial import kdtree
 
-    used = np.unique(faces)
-    pairs = kdtree(verts[used]).query_pairs(tol, output_type="ndarray")
+    used, _ = _compact(faces, len(verts))
     n = len(used)
+    if moved is None:
+        pairs = kdtree(verts[used]).query_pairs(tol, output_type="ndarray")
+    else:
+        local = np.full(len(verts), -1, np.int64)
+        local[used] = np.arange(n)
+        mv = local[np.asarray(moved, np.int64)]
+        mv = mv[mv >= 0]
+        tree = kdtree(verts[used[mv]])                   # every used vertex against the moved ones
+        hit = np.flatnonzero(tree.query_ball_point(verts[used], tol, return_length=True))
+        near = tree.query_ball_point(verts[used[hit]], tol) if len(hit) else []
+        cnt = np.fromiter(map(len, near), np.int64, len(hit))
+        pairs = np.c_[np.repeat(hit, cnt), mv[np.concatenate(near).astype(np.int64)]] \
+            if len(hit) else np.zeros((0, 2), np.int64)
     g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     _, rep = connected_components(g, directed=False)
     remap = np.full(len(verts), -1, np.int64)
@@ -241,10 +265,8 @@ def weld(verts: np.ndarray, faces: np.ndarray, tol: float):
     f = remap[faces]
     f = f[(f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0])]
     cnt = np.bincount(rep)
-    out = np.zeros((rep.max() + 1, 2))
-    np.add.at(out, rep, verts[used])
-    out /= cnt[:, None]
-    keep, inv = np.unique(f, return_inverse=True)
+    out = np.stack([np.bincount(rep, weights=verts[used, k]) for k in range(2)], -1) / cnt[:, None]
+    keep, inv = _compact(f, len(out))
     return out[keep], inv.reshape(-1, 3).astype(np.int64)
 
 
@@ -253,8 +275,11 @@ def boundary_loops(faces: np.ndarray) -> list[np.ndarray]:
     e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
     nv = int(faces.max()) + 1
     key = np.minimum(e[:, 0], e[:, 1]).astype(np.int64) * nv + np.maximum(e[:, 0], e[:, 1])
-    _, inv, cnt = np.unique(key, return_inverse=True, return_counts=True)
-    bnd = e[cnt[inv] == 1]
+    order = np.argsort(key, kind="stable")  # an edge is unpaired iff its key occurs once
+    new = np.diff(key[order]) != 0
+    single = np.zeros(len(key), bool)
+    single[order] = np.r_[True, new] & np.r_[new, True]
+    bnd = e[single]
     nxt: dict[int, list[int]] = {}
     for s, t in bnd:
         nxt.setdefault(int(s), []).append(int(t))
@@ -548,7 +573,7 @@ def _finish(s) -> PanelMesh:
         z2, zi = np.zeros((0, 2)), np.zeros(0, np.int64)
         return PanelMesh(z2, np.zeros((0, 3), np.int64), zi, z2, zi, z2, info)
     faces, info["n_dropped_components"] = _largest_component(faces)
-    verts, faces = weld(s["verts"], faces, s["h"] * 1e-2)
+    verts, faces = weld(s["verts"], faces, s["h"] * 1e-2, moved=s["proj"])
     loops = boundary_loops(faces)
     areas = [abs(_loop_area(verts[lp])) for lp in loops]
     loop = loops[int(np.argmax(areas))]
