@@ -470,7 +470,8 @@ def snap_to_loop(vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, cent
 def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTION, eps: float = 0.03,
                    n_project: int = 2, n_descent: int = 3, cluster_eps: float | None = None,
                    min_samples: int = 1, converge_tol: float | None = None, dtype=None,
-                   coarse: int = 4, ridge_tol: float | None = None, ridge_radius: float = 0.15) -> list[PanelMesh]:
+                   coarse: int = 4, ridge_tol: float | None = None, ridge_radius: float = 0.15,
+                   candidate_stride: int = 1) -> list[PanelMesh]:
     """Mesh ``batch_size`` panels of a batched field (§3.1 Inference); one forward pass per iteration.
 
     ``eps``: keep grid points with ``d_p < eps`` as endpoint candidates (must exceed half a
@@ -478,8 +479,10 @@ def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTI
     (default a quarter of a cell); ``converge_tol``: drop candidates whose ``d_p`` is still above
     it after descent (default ``eps / 4``); ``coarse``: coarse-to-fine grid evaluation
     (:func:`grid_values`); ``ridge_tol`` (off by default): merge cluster centres closer than
-    ``ridge_radius`` with no d_p ridge between them (:func:`merge_by_ridge`). Gradients are taken
-    only at the projected vertices and the endpoint candidates.
+    ``ridge_radius`` with no d_p ridge between them (:func:`merge_by_ridge`);
+    ``candidate_stride``: endpoint candidates only on every n-th grid line (descending fewer
+    points into one basin of d_p). Gradients are taken only at the projected vertices and the
+    endpoint candidates.
     """
     import torch
 
@@ -489,6 +492,8 @@ def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTI
     cluster_eps = h / 4 if cluster_eps is None else cluster_eps
     converge_tol = eps / 4 if converge_tol is None else converge_tol
     B = int(batch_size)
+    on_stride = ((np.arange(resolution) % int(candidate_stride)) == 0)
+    on_stride = (on_stride[:, None] & on_stride[None, :]).ravel()
 
     vals = grid_values(field_fn, B, resolution, dtype, eps, coarse)
     state = []
@@ -498,7 +503,7 @@ def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTI
         faces = Fc[keep]
         proj = np.unique(faces.ravel()) if len(faces) else np.zeros(0, int)
         proj = proj[dc[proj] > 0]
-        cand = np.flatnonzero(dp < eps)
+        cand = np.flatnonzero((dp < eps) & on_stride)
         state.append(dict(faces=faces, verts=V.copy(), proj=proj, pts=V[cand].copy(), dp=dp[cand],
                           n_cand=len(cand), h=h, dc=dc.reshape(resolution, resolution)))
 

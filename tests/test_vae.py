@@ -175,6 +175,7 @@ def test_train_evaluate_reconstruct_commands(tmp_path, monkeypatch):
                  "--eval-limit", "4"]) == 0
     info = checkpoints.read_info("v")
     assert info.metrics["steps"] == 3 and "test" in info.metrics and "command" in info.metrics
+    assert {"numpy", "scipy", "torch", "python"} <= set(info.metrics["versions"])
     assert info.config["preset"] == "tiny"
     out_json = tmp_path / "ev.json"
     assert main(["evaluate", "vae", "--data", str(data), "--checkpoint", "v", "--split", "all", "--limit", "4",

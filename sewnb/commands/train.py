@@ -10,6 +10,15 @@ from __future__ import annotations
 from ..cli import add_model_subcommands, command_line
 
 
+def _version(pkg: str) -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(pkg)
+    except PackageNotFoundError:
+        return "absent"
+
+
 def _add_vae(p):
     from ..vae_train import PRESETS
 
@@ -51,6 +60,9 @@ def train_vae_command(args) -> int:
     metrics["data_commands"] = [r["command"] for r in read_runs(args.data)]
     metrics["n_train_garments"] = len(train_files)
     metrics["threads"] = env.threads
+    # the generator's output depends on these too: the same `generate` command in a rebuilt
+    # environment wrote a different folder than the one vae_tutorial was trained on (README)
+    metrics["versions"] = {**env.versions, "scipy": _version("scipy"), "shapely": _version("shapely")}
     metrics["device"] = "cpu"
     if args.eval_limit:
         test_items = vae_train.load_items(vae_train.split_files(args.data, "test"))[: args.eval_limit]
