@@ -311,7 +311,7 @@ def _cluster_centres(points: np.ndarray, cluster_eps: float, min_samples: int) -
 
     if len(points) == 0:
         return np.zeros((0, 2))
-    lab = DBSCAN(eps=cluster_eps, min_samples=min_samples).fit_predict(points)
+    lab = DBSCAN(eps=cluster_eps, min_samples=min_samples, algorithm="kd_tree").fit_predict(points)  # exact; ~2x "auto"
     ids = np.unique(lab[lab >= 0])
     return np.array([points[lab == i].mean(0) for i in ids]).reshape(-1, 2)
 
