@@ -99,7 +99,7 @@ def speed_rows(resolutions, batches, checkpoint):
             t, c = time_it(lambda: M.extract_meshes(field, b, resolution=res))
             rows.append(dict(field=name, resolution=res, batch=b, ms_per_panel=1000 * t / b,
                              cpu_ms_per_panel=1000 * c / b))
-            # the thresholds `evaluate vae` uses for learned fields (6 descent steps, ridge merge)
+            # the thresholds `evaluate vae` uses for learned fields (vae_eval.MESH_DEFAULTS: 6 descent steps)
             kw = {**MESH_DEFAULTS, "resolution": res}
             t, c = time_it(lambda: M.extract_meshes(field, b, **kw))
             rows.append(dict(field=f"{name}, vae_eval.MESH_DEFAULTS", resolution=res, batch=b,
