@@ -231,13 +231,33 @@ def _compact(idx: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     return np.flatnonzero(mark), (np.cumsum(mark) - 1)[idx]
 
 
-def weld(verts: np.ndarray, faces: np.ndarray, tol: float, moved: np.ndarray | None = None):
+def grid_weld_pairs(verts: np.ndarray, moved: np.ndarray, resolution: int, tol: float) -> np.ndarray:
+    """The vertex pairs closer than ``tol`` (< half a cell) of a :func:`grid_mesh` whose vertices
+    ``moved`` were projected and all others are still at their grid points: pairs among the moved
+    ones (a KD-tree over them only), and each moved vertex with the one grid point it can be that
+    close to, its nearest. Exactly the pairs a KD-tree over all vertices finds, ~10x faster."""
+    from .spatial import kdtree
+
+    moved = np.asarray(moved, np.int64)
+    if len(moved) == 0:
+        return np.zeros((0, 2), np.int64)
+    p = verts[moved]
+    mm = kdtree(p).query_pairs(tol, output_type="ndarray")
+    r = int(resolution)
+    ij = np.clip(np.rint((p + 1.0) * (r - 1) / 2.0).astype(np.int64), 0, r - 1)
+    g = ij[:, 1] * r + ij[:, 0]                      # nearest grid vertex (index iy * R + ix)
+    is_moved = np.zeros(len(verts), bool)
+    is_moved[moved] = True
+    near = (np.linalg.norm(p - verts[g], axis=1) <= tol) & ~is_moved[g]
+    return np.concatenate([moved[mm].reshape(-1, 2), np.c_[moved[near], g[near]]]).astype(np.int64)
+
+
+def weld(verts: np.ndarray, faces: np.ndarray, tol: float, pairs: np.ndarray | None = None):
     """Merge vertices closer than ``tol`` (projection sends several to one corner), drop
     degenerate faces and unused vertices. Returns (vertices, faces).
 
-    ``moved`` (optional): the only vertices that may lie within ``tol`` of another (the projected
-    ones; unmoved grid vertices are a cell apart), so pairs are searched among them and between
-    them and the rest -- the same pairs as a search over all vertices.
+    ``pairs`` (optional, (P, 2) vertex indices): the pairs closer than ``tol``, if the caller knows
+    them (:func:`grid_weld_pairs`); by default a KD-tree over the used vertices finds them.
     """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
@@ -245,19 +265,13 @@ def weld(verts: np.ndarray, faces: np.ndarray, tol: float, moved: np.ndarray | N
 
     used, _ = _compact(faces, len(verts))
     n = len(used)
-    if moved is None:
+    if pairs is None:
         pairs = kdtree(verts[used]).query_pairs(tol, output_type="ndarray")
     else:
-        local = np.full(len(verts), -1, np.int64)
-        local[used] = np.arange(n)
-        mv = local[np.asarray(moved, np.int64)]
-        mv = mv[mv >= 0]
-        tree = kdtree(verts[used[mv]])                   # every used vertex against the moved ones
-        hit = np.flatnonzero(tree.query_ball_point(verts[used], tol, return_length=True))
-        near = tree.query_ball_point(verts[used[hit]], tol) if len(hit) else []
-        cnt = np.fromiter(map(len, near), np.int64, len(hit))
-        pairs = np.c_[np.repeat(hit, cnt), mv[np.concatenate(near).astype(np.int64)]] \
-            if len(hit) else np.zeros((0, 2), np.int64)
+        to_local = np.full(len(verts), -1, np.int64)
+        to_local[used] = np.arange(n)
+        pairs = to_local[np.asarray(pairs, np.int64).reshape(-1, 2)]
+        pairs = pairs[(pairs >= 0).all(1)]
     g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     _, rep = connected_components(g, directed=False)
     remap = np.full(len(verts), -1, np.int64)
@@ -501,11 +515,11 @@ def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTI
         dc, dp = vals[b, :, 0], vals[b, :, 1]
         keep = (dc[Fc] <= 0).any(1)
         faces = Fc[keep]
-        proj = np.unique(faces.ravel()) if len(faces) else np.zeros(0, int)
+        proj = _compact(faces, len(V))[0] if len(faces) else np.zeros(0, int)
         proj = proj[dc[proj] > 0]
         cand = np.flatnonzero((dp < eps) & on_stride)
         state.append(dict(faces=faces, verts=V.copy(), proj=proj, pts=V[cand].copy(), dp=dp[cand],
-                          n_cand=len(cand), h=h, dc=dc.reshape(resolution, resolution)))
+                          n_cand=len(cand), h=h, res=resolution, dc=dc.reshape(resolution, resolution)))
 
     for it in range(max(n_project, n_descent)):
         do_p, do_e = it < n_project, it < n_descent
@@ -578,7 +592,8 @@ def _finish(s) -> PanelMesh:
         z2, zi = np.zeros((0, 2)), np.zeros(0, np.int64)
         return PanelMesh(z2, np.zeros((0, 3), np.int64), zi, z2, zi, z2, info)
     faces, info["n_dropped_components"] = _largest_component(faces)
-    verts, faces = weld(s["verts"], faces, s["h"] * 1e-2, moved=s["proj"])
+    tol = s["h"] * 1e-2
+    verts, faces = weld(s["verts"], faces, tol, grid_weld_pairs(s["verts"], s["proj"], s["res"], tol))
     loops = boundary_loops(faces)
     areas = [abs(_loop_area(verts[lp])) for lp in loops]
     loop = loops[int(np.argmax(areas))]

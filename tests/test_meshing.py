@@ -62,6 +62,22 @@ def test_rows_packing_meshes_like_one_padded_row_per_panel(monkeypatch):
         assert np.allclose(a.centres, b.centres, atol=1e-6)
 
 
+def test_grid_weld_pairs_are_the_kdtree_pairs():
+    from sewnb.spatial import kdtree
+
+    rng = np.random.default_rng(2)
+    V, _ = M.grid_mesh(20)
+    h, tol = 2.0 / 19, 2.0 / 19 * 1e-2
+    moved = rng.choice(len(V), 80, replace=False)
+    V = V.copy()
+    V[moved] += rng.uniform(-0.6, 0.6, (80, 2)) * h               # projected: anywhere near
+    V[moved[:20]] = V[moved[20:40]] + rng.uniform(-0.5, 0.5, (20, 2)) * tol  # onto moved ones
+    V[moved[40:50]] = M.grid_mesh(20)[0][rng.choice(len(V), 10)] + 0.3 * tol   # onto grid points
+    got = {tuple(sorted(p)) for p in M.grid_weld_pairs(V, moved, 20, tol).tolist()}
+    want = {tuple(sorted(p)) for p in kdtree(V).query_pairs(tol, output_type="ndarray").tolist()}
+    assert got == want and len(want) >= 25
+
+
 def test_empty_field_gives_empty_mesh():
     far = np.array([[5.0, 5.0], [6.0, 5.0], [6.0, 6.0]])
     m = M.extract_meshes(F.ExactField([(far, far)]), 1, resolution=16)[0]
