@@ -186,31 +186,32 @@ def grid_values(field_fn, batch_size: int, resolution: int, dtype, eps: float, c
     xs, allv = V[:r, 0], np.arange(r)
     prev = _lattice(r, int(coarse))
     got = _eval(field_fn, [V[(prev[:, None] * r + prev[None, :]).ravel()]] * B, dtype)
-    vals = np.stack([_upsample(g.reshape(len(prev), len(prev), 2), prev, allv, xs) for g in got])  # (B, r, r, 2)
+    # layout (y line, x line, panel, channel): _upsample interpolates the two leading axes
+    vals = _upsample(np.stack(got, 1).reshape(len(prev), len(prev), B, 2), prev, allv, xs)
     margin = 0.75 * np.sqrt(2) * np.diff(xs[prev]).max()
-    band = (np.abs(vals[..., 0]) < margin) | (vals[..., 1] < eps + margin)              # (B, r, r)
-    exact = np.zeros((B, r, r), bool)
-    exact[:, prev[:, None], prev[None, :]] = True
+    band = (np.abs(vals[..., 0]) < margin) | (vals[..., 1] < eps + margin)              # (r, r, B)
+    exact = np.zeros((r, r, B), bool)
+    exact[np.ix_(prev, prev)] = True
     step = int(coarse)
     while step > 1:
         step = max(1, step // 2)
         cur = _lattice(r, step)
         margin = 0.75 * np.sqrt(2) * np.diff(xs[prev]).max()
-        asks = []
+        it = _upsample(vals[np.ix_(prev, prev)], prev, cur, xs)                      # (nc, nc, B, 2)
+        corners = _upsample(exact[np.ix_(prev, prev)].astype(float), prev, cur, xs) > 1 - 1e-9
+        sub_v, sub_e = vals[np.ix_(cur, cur)], exact[np.ix_(cur, cur)]
+        new = ~sub_e & band[np.ix_(cur, cur)]
+        near = (np.abs(it[..., 0]) < margin) | (it[..., 1] < eps + margin)
+        ask = new & (near | ~corners)
+        sub_v[new] = it[new]
+        idx = cur[:, None] * r + cur[None, :]
+        got = _eval(field_fn, [V[idx[ask[..., b]]] for b in range(B)], dtype)
         for b in range(B):
-            it = _upsample(vals[b][np.ix_(prev, prev)], prev, cur, xs)
-            corners = _upsample(exact[b][np.ix_(prev, prev)].astype(float), prev, cur, xs) > 1 - 1e-9
-            new = ~exact[b][np.ix_(cur, cur)] & band[b][np.ix_(cur, cur)]
-            near = (np.abs(it[..., 0]) < margin) | (it[..., 1] < eps + margin)
-            ask = new & (near | ~corners)
-            vals[b][np.ix_(cur, cur)] = np.where(new[..., None], it, vals[b][np.ix_(cur, cur)])
-            asks.append(ask)
-        got = _eval(field_fn, [V[(cur[:, None] * r + cur[None, :])[a]] for a in asks], dtype)
-        for b in range(B):
-            sub_v, sub_e = vals[b][np.ix_(cur, cur)], exact[b][np.ix_(cur, cur)]
-            sub_v[asks[b]], sub_e[asks[b]] = got[b], True
-            vals[b][np.ix_(cur, cur)], exact[b][np.ix_(cur, cur)] = sub_v, sub_e
+            sub_v[..., b, :][ask[..., b]] = got[b]
+        sub_e |= ask
+        vals[np.ix_(cur, cur)], exact[np.ix_(cur, cur)] = sub_v, sub_e
         prev = cur
+    vals = vals.transpose(2, 0, 1, 3)
     return vals.reshape(B, r * r, 2)
 
 
