@@ -75,7 +75,7 @@ def demo_panels(n: int):
     return [F.demo_panel(f"p{i}") for i in range(n)], "demo panel"
 
 
-def time_it(fn, repeats: int = 2) -> tuple[float, float]:
+def time_it(fn, repeats: int = 5) -> tuple[float, float]:
     """Best wall and process-CPU seconds of ``fn`` (CPU time is what counts on a shared machine)."""
     fn()  # warm-up (imports, caches)
     wall = cpu = np.inf
