@@ -35,7 +35,7 @@ def drape_on_body(pattern, measurements: dict | None = None, resolution: float =
                   grid_spacing: float = 1.0):
     """Pure compute: (body, garment mesh, drape result, DSR row) for one set of measurements
     (the body SDF grid at ``grid_spacing`` cm; coarser re-bakes faster for new bodies)."""
-    from .drape import ClothSolver, DrapeConfig, drape_body
+    from .drape import DrapeConfig, drape_body, place_and_drape
     from .dsr import Thresholds, check
     from .panel_mesh import garment_mesh
 
@@ -43,7 +43,7 @@ def drape_on_body(pattern, measurements: dict | None = None, resolution: float =
     gm = garment_mesh(pattern, resolution)
     body = drape_body(gm.panel_names, Body(measurements), cfg)  # legs apart for pants
     grid = body.grid(grid_spacing)
-    res = ClothSolver(gm, grid, cfg).run()
+    gm, res = place_and_drape(gm, body, grid, cfg)  # pre-wrapped round the body, as `drape` does
     return body, gm, res, check(gm, res, grid, Thresholds(resolution=resolution))
 
 

@@ -133,6 +133,18 @@ def test_drape_on_body_reports_no_penetration():
     assert (grid.query(r.x, False) > -0.1).mean() > 0.99
 
 
+def test_measurement_widget_drape_starts_from_the_prewrap():
+    """The notebook's re-drape (drape_demo.drape_on_body) places the garment as the DSR does:
+    pre-wrapped round the body, not at the pattern's flat 3D placement."""
+    from sewnb import drape_demo as dd
+
+    pattern = dd.demo_skirt()
+    body, gm, res, row = dd.drape_on_body(pattern, {"waist": 90.0}, resolution=6.0, grid_spacing=2.0)
+    flat = pm.garment_mesh(pattern, 6.0)
+    assert gm.x0.shape == flat.x0.shape and np.abs(gm.x0 - flat.x0).max() > 1.0
+    assert row["failures"] == [] and np.isfinite(res.x).all()
+
+
 def test_stitched_pairs_that_close_after_the_closing_phase_are_welded():
     """A one-frame closing phase leaves the skirt's side seams open when welding first runs;
     the seam springs close them later, and ``reweld_every`` welds them then (GarmentCodeData
