@@ -176,7 +176,7 @@ def grid_values(field_fn, batch_size: int, resolution: int, dtype, eps: float, c
     1): a band vertex whose cell of the previous lattice has four *evaluated* corners is evaluated
     only if it is within 0.75 of that smaller cell's diagonals (the same argument), any other
     band vertex is evaluated. So the evaluated set is a subset of one-step refinement's, with the
-    same certainty of sign (on 16 real GCD panels' latents at 128^2: ~4.3k instead of 4.8k
+    same certainty of sign (on 16 real GCD panels' latents at 128^2: 3.7k instead of 4.8k
     evaluations per panel). ``coarse=1`` evaluates every vertex.
     """
     V, _ = grid_mesh(resolution)

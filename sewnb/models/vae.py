@@ -107,7 +107,7 @@ class FiLMDecoder(nn.Module):
         """FiLM folded into each layer's weights, per panel: ``(W h + c)(1 + g) + b =
         h (W^T diag(1 + g)) + (c (1 + g) + b)``, as ``[(bias (B, 1, H), weight (B, H_in, H))]``.
 
-        The same function as :meth:`forward` up to float rounding, with one fused ``baddbmm`` per
+        The same function as :meth:`forward` up to float rounding, with one fused ``addmm`` per
         layer instead of a matmul and two passes over every query's hidden vector (inference).
         """
         mod = self.modulation(z)
@@ -129,11 +129,10 @@ class FiLMDecoder(nn.Module):
         if R * N == 0:
             return x.new_zeros(R, N, 2)
         rows = torch.arange(R) if rows is None else rows.to(torch.long)
-        per, step = max(1, CHUNK_QUERIES // max(N, 1)), min(N, CHUNK_QUERIES) or 1
+        per, step = max(1, CHUNK_QUERIES // max(N, 1)), min(N, CHUNK_QUERIES)
         cut = torch.nonzero(rows[1:] != rows[:-1]).ravel() + 1
         bounds = [0] + cut.tolist() + [R]
-        out = x.new_empty(R, N, 2) if not x.requires_grad and not torch.is_grad_enabled() else None
-        pieces = []
+        by_row = {}  # first row of a piece -> its pieces along the queries, in order
         for a, b in zip(bounds[:-1], bounds[1:]):         # runs of rows of one panel
             p = int(rows[a])
             for r0 in range(a, b, per):
@@ -142,24 +141,8 @@ class FiLMDecoder(nn.Module):
                     h = fourier_features(x[r0:r1, q0:q0 + step].reshape(-1, 2), self.n_freq)
                     for bias, weight in folded:
                         h = self.act(torch.addmm(bias[p, 0], h, weight[p]))
-                    y = self.out(h).view(r1 - r0, -1, 2)
-                    if out is None:
-                        pieces.append(((r0, r1, q0), y))
-                    else:
-                        out[r0:r1, q0:q0 + step] = y
-        if out is not None:
-            return out
-        return _assemble(pieces, R, N, per, step)
-
-
-def _assemble(pieces, R: int, N: int, per: int, step: int) -> torch.Tensor:
-    """Differentiable re-assembly of :meth:`FiLMDecoder.forward_folded`'s pieces into (R, N, 2)."""
-    if step >= N:  # pieces are whole rows, in row order
-        return torch.cat([y for _, y in pieces])
-    by_row = {}
-    for (r0, r1, q0), y in pieces:
-        by_row.setdefault(r0, []).append(y)
-    return torch.cat([torch.cat(v, dim=1) for _, v in sorted(by_row.items())])
+                    by_row.setdefault(r0, []).append(self.out(h).view(r1 - r0, -1, 2))
+        return torch.cat([torch.cat(v, dim=1) for v in by_row.values()])
 
 
 class PanelVAE(nn.Module):
