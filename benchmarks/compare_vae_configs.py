@@ -66,7 +66,8 @@ def main(argv=None):
                                                     progress=False))[0]
         rows.append({"variant": name, "overrides": json.dumps(over), "params": met["n_params"],
                      "train_s": round(wall), "val_loss": met["val"][-1]["val_loss"], "iou": s["iou"],
-                     "chamfer_cm": s["chamfer_cm"], "edge_acc": s["edge_acc"], "endpoint_med_cm": s["endpoint_med_cm"]})
+                     "chamfer_cm": s["chamfer_cm"], "edge_acc": s["edge_acc"],
+                     "edge_acc_sharp": s["edge_acc_sharp"], "edge_acc_smooth": s["edge_acc_smooth"], "endpoint_med_cm": s["endpoint_med_cm"]})
         print(rows[-1], flush=True)
     emit(rows, f"{args.preset} variants, {args.steps} steps, scored on {len(val_items)} validation panels of {args.data}",
          args.json, key="variant")

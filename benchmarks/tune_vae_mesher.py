@@ -45,6 +45,7 @@ def main(argv=None):
         s = vae_eval.summarize(res)[0]
         diff = np.array([r["n_edges_pred"] - r["n_edges_true"] for r in res])
         rows.append({**{k: str(v) for k, v in zip(grid, values)}, "iou": s["iou"], "edge_acc": s["edge_acc"],
+                     "edge_acc_sharp": s["edge_acc_sharp"], "edge_acc_smooth": s["edge_acc_smooth"],
                      "too_many": float(np.mean(diff > 0)), "too_few": float(np.mean(diff < 0)),
                      "endpoint_med_cm": s["endpoint_med_cm"], "ms_per_panel": s["ms_per_panel"]})
         print(rows[-1], flush=True)

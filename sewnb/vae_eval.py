@@ -25,6 +25,11 @@ from . import metrics as M
 # this checkpoint and the ridge merge no longer helps (0.453-0.484 with it at converge_tol 0.03).
 MESH_DEFAULTS = dict(resolution=128, eps=0.05, converge_tol=0.03, cluster_eps=0.04, n_descent=6, ridge_tol=None)
 
+# a vertex where the outline turns by less than this (degrees) is "smooth": a collinear split or a
+# tangent-continuous curve, invisible to an encoder of uniform boundary positions (Sec. 3.1). The
+# edge-count accuracy is also reported separately for panels with and without such a vertex.
+SMOOTH_TURN_DEG = 5.0
+
 
 def encode(model, dataset, idx=None, batch_size: int = 64) -> torch.Tensor:
     """Latent means (P, D) of the dataset's panels (deterministic encoder input)."""
@@ -47,11 +52,17 @@ def decode_meshes(model, z: torch.Tensor, mesh_kw: dict | None = None):
     return meshes, time.perf_counter() - t0
 
 
+def smooth_vertices(panel) -> int:
+    """How many of the panel's vertices the outline turns through by less than :data:`SMOOTH_TURN_DEG`."""
+    return int(np.sum(panel.turning_angles() < SMOOTH_TURN_DEG))
+
+
 def score_panel(mesh, frame, panel) -> dict:
     """Metrics of one decoded mesh against the true :class:`Panel` (cm)."""
     true_poly = panel.polygon(spacing=0.5)
     true_ends = panel.endpoints()
-    row = dict(n_edges_true=int(panel.n_edges), n_edges_pred=int(mesh.n_edges), empty=bool(len(mesh.loop) < 3))
+    row = dict(n_edges_true=int(panel.n_edges), n_edges_pred=int(mesh.n_edges), empty=bool(len(mesh.loop) < 3),
+               n_smooth=smooth_vertices(panel))
     if row["empty"]:
         return {**row, "iou": 0.0, "chamfer_cm": float("nan"), "endpoint_cm": float("nan")}
     loop = frame.to_cm(mesh.boundary())
@@ -75,7 +86,7 @@ def _one_by_one(model, z, mesh_kw):
 
 
 def _failed(panel) -> dict:
-    return dict(n_edges_true=int(panel.n_edges), n_edges_pred=0, empty=True, iou=0.0,
+    return dict(n_edges_true=int(panel.n_edges), n_edges_pred=0, empty=True, n_smooth=smooth_vertices(panel), iou=0.0,
                 chamfer_cm=float("nan"), endpoint_cm=float("nan"))
 
 
@@ -111,14 +122,22 @@ def reconstruct(model, dataset, batch_size: int = 16, mesh_kw: dict | None = Non
 
 def summarize(rows: list[dict]) -> list[dict]:
     """One row overall and one per panel family: n, mean IoU, mean Chamfer (cm), edge-count
-    accuracy, median endpoint error (cm), ms per panel."""
+    accuracy (all panels; ``edge_acc_sharp`` over panels whose every vertex turns by at least
+    :data:`SMOOTH_TURN_DEG`, ``edge_acc_smooth`` over the others, ``smooth_share`` of them; nan
+    where a group has none), median endpoint error (cm), ms per panel."""
+    def acc(rs):
+        return M.edge_count_accuracy([r["n_edges_pred"] for r in rs], [r["n_edges_true"] for r in rs])
+
     def agg(name, rs):
         ch = np.array([r["chamfer_cm"] for r in rs], float)
         ep = np.array([r["endpoint_cm"] for r in rs], float)
+        smooth = [r for r in rs if r["n_smooth"]]
         return {"group": name, "n": len(rs), "iou": float(np.mean([r["iou"] for r in rs])),
                 "iou_min": float(np.min([r["iou"] for r in rs])),
                 "chamfer_cm": float(np.nanmean(ch)) if np.isfinite(ch).any() else float("nan"),
-                "edge_acc": M.edge_count_accuracy([r["n_edges_pred"] for r in rs], [r["n_edges_true"] for r in rs]),
+                "edge_acc": acc(rs),
+                "edge_acc_sharp": acc([r for r in rs if not r["n_smooth"]]), "edge_acc_smooth": acc(smooth),
+                "smooth_share": len(smooth) / len(rs),
                 "endpoint_med_cm": float(np.nanmedian(ep)) if np.isfinite(ep).any() else float("nan"),
                 "empty": int(sum(r["empty"] for r in rs)),
                 "mesh_errors": int(sum(r.get("error") is not None for r in rs)),

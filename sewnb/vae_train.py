@@ -51,7 +51,7 @@ _TUTORIAL = {
     # IoU 0.898, edge-count acc 0.352, endpoint 1.35 cm on 128 val panels (benchmarks/tune_vae_mesher.py
     # --n 128) vs 0.899 / 0.398 / 1.49 cm for the shipped checkpoint: better endpoints, fewer exact counts
     "sampling": dict(n_boundary=256, n_query=1024, uniform=0.2, near_boundary=0.55, near_endpoint=0.25,
-                     sigma_boundary=[0.01, 0.08], sigma_endpoint=0.03, max_segment=0.01, pool=8),
+                     sigma_boundary=[0.01, 0.08], sigma_endpoint=0.03, max_segment=0.01, pool=8, per_edge=0.0),
 }
 _PAPER = {  # the paper gives no sizes; these follow DeepSDF/ISP-scale decoders and a full PT encoder
     "model": VAEConfig(z_dim=64, enc_channels=(64, 128, 256, 512), enc_k=16, enc_stride=4, enc_blocks=2,

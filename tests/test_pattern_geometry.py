@@ -150,3 +150,19 @@ def test_world_placement_uses_rz_ry_rx_like_scipy():
     # GarmentCode: right_* panels at -x; a sleeve turned about z by the arm angle
     sleeve = Panel("s", [(0, 0), (1, 0), (0, 1)], [Edge(0, 1), Edge(1, 2), Edge(2, 0)], rotation=(0, 0, 45.48))
     assert sleeve.to_world([[1.0, 0.0]])[0] == pytest.approx([np.cos(np.radians(45.48)), np.sin(np.radians(45.48)), 0])
+
+
+def test_turning_angles_see_corners_collinear_splits_and_smooth_curve_joins():
+    # a unit square whose bottom edge is split in two (a collinear vertex at (0.5, 0))
+    sq = Panel("sq", [[0, 0], [0.5, 0], [1, 0], [1, 1], [0, 1]], [Edge(i, (i + 1) % 5) for i in range(5)])
+    np.testing.assert_allclose(sq.turning_angles(), [90, 0, 90, 90, 90], atol=1e-6)
+    # two quadratics meeting at the top with mirrored controls join tangent-continuously;
+    # the same pair with one control pushed away meets at a visible angle
+    def lens(c2):  # controls (0, 1) and c2: collinear with the join (1, 1) when c2 = (2, 1)
+        v = np.array([[0, 0], [1, 1], [2, 0]], float)
+        ctrl = [G.abs_to_rel(np.array([c]), v[i], v[i + 1])[0] for i, c in enumerate([(0, 1), c2])]
+        return Panel("lens", v, [Edge(0, 1, "quadratic", (tuple(ctrl[0]),)),
+                                 Edge(1, 2, "quadratic", (tuple(ctrl[1]),)), Edge(2, 0)])
+    a = lens((2, 1)).turning_angles()
+    assert a[1] < 0.05 and a[0] > 30 and a[2] > 30  # a 1e-4 chord stands for the tangent
+    assert lens((2, 1.3)).turning_angles()[1] > 5

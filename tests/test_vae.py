@@ -256,3 +256,20 @@ def test_shipped_checkpoint_has_a_small_eikonal_residual():
     g = torch.autograd.grad(dc.sum(), x)[0].norm(dim=-1)
     res = (g[near] - 1).abs()
     assert float(res.median()) < 0.1
+
+
+def test_summary_splits_edge_count_accuracy_by_smooth_vertices():
+    def row(fam, true, pred, smooth):
+        return dict(family=fam, n_edges_true=true, n_edges_pred=pred, n_smooth=smooth, empty=False, iou=0.9,
+                    chamfer_cm=0.5, endpoint_cm=0.5, seconds=0.01)
+    rows = [row("skirt", 4, 4, 0), row("skirt", 4, 5, 0), row("skirt", 5, 4, 1), row("wb", 4, 4, 2)]
+    s = {r["group"]: r for r in vae_eval.summarize(rows)}
+    assert s["all"]["edge_acc"] == 0.5 and s["all"]["smooth_share"] == 0.5
+    assert s["all"]["edge_acc_sharp"] == 0.5 and s["all"]["edge_acc_smooth"] == 0.5
+    assert s["skirt"]["edge_acc_smooth"] == 0.0 and np.isnan(s["wb"]["edge_acc_sharp"])
+
+
+def test_score_panel_counts_the_smooth_vertices():
+    # a square with its bottom edge split at the middle: one vertex the outline runs straight through
+    p = Panel("sq", [[0, 0], [25, 0], [50, 0], [50, 50], [0, 50]], [Edge(i, (i + 1) % 5) for i in range(5)])
+    assert vae_eval.smooth_vertices(p) == 1

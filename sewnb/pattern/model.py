@@ -77,6 +77,23 @@ class Panel:
         """Edge start vertices in loop order ``(k, 2)`` (the panel's corners)."""
         return self.vertices[[e.start for e in self.edges]]
 
+    def turning_angles(self) -> np.ndarray:
+        """Turning angle (degrees, 0-180) of the outline at each edge's start vertex, in loop order:
+        the angle between the previous edge's tangent at its end and this edge's at its start.
+        Near 0, the outline runs straight or smoothly through the vertex (a collinear split, a
+        tangent-continuous curve), so boundary *positions* alone do not show it. A zero-length
+        tangent gives ``nan``."""
+        n = self.n_edges
+        out = np.full(n, np.nan)
+        for k in range(n):
+            a, b = self.edge_points((k - 1) % n, np.array([1.0 - 1e-4, 1.0]))
+            c, d = self.edge_points(k, np.array([0.0, 1e-4]))
+            t1, t2 = b - a, d - c
+            norm = np.linalg.norm(t1) * np.linalg.norm(t2)
+            if norm > 0:
+                out[k] = np.degrees(np.arccos(np.clip(t1 @ t2 / norm, -1.0, 1.0)))
+        return out
+
     def edge_ends(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         e = self.edges[i]
         return self.vertices[e.start], self.vertices[e.end]
