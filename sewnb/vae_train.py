@@ -50,6 +50,8 @@ _TUTORIAL = {
     # per_edge 0 (uniform boundary points): the shipped 4,000-step run repeated with per_edge 0.5 scored
     # IoU 0.898, edge-count acc 0.352, endpoint 1.35 cm on 128 val panels (benchmarks/tune_vae_mesher.py
     # --n 128) vs 0.899 / 0.398 / 1.49 cm for the shipped checkpoint: better endpoints, fewer exact counts
+    # per_edge 1.0, 1,000 steps (benchmarks/compare_vae_configs.py --n 128): edge-count acc 0.125 vs 0.359, IoU
+    # 0.847 vs 0.859; no better on panels with smooth vertices (0.023 vs 0.182), so uniform points stay
     "sampling": dict(n_boundary=256, n_query=1024, uniform=0.2, near_boundary=0.55, near_endpoint=0.25,
                      sigma_boundary=[0.01, 0.08], sigma_endpoint=0.03, max_segment=0.01, pool=8, per_edge=0.0),
 }
