@@ -12,6 +12,12 @@ failure under the body region holding most of its crossing edges (``pen_<region>
 ``sewnb.dsr.main_region`` as ``sewnb.dsr.summarize`` files them), and the median seconds per
 garment. Later ``--json`` files override earlier ones sample by sample (a re-run of some samples
 replaces their rows).
+
+``--baseline F`` (repeatable like ``--json``) compares the run with another one of the same samples,
+garment by garment: per family, how many succeed in both, only in the run (gained) or only in the
+baseline (lost), and the two-sided exact McNemar p-value (a sign test on the gained and lost). A drape
+is chaotic: a 1e-6 change of gravity flipped 4 of 60 GCD garments (2 each way; session 13), so a
+change is evidence only where its gains and losses are lopsided, not where the totals differ by a few.
 """
 from __future__ import annotations
 
@@ -48,18 +54,50 @@ def family_of(spec: Path) -> str:
     return "skirt"
 
 
+def read_reports(paths) -> dict:
+    """The flat results of ``drape --json`` files, later files overriding earlier ones."""
+    res = {}
+    for j in paths:
+        res.update(json.loads(Path(j).read_text()))
+    return res
+
+
+def outcomes(res: dict) -> dict[str, bool]:
+    """Sample name -> succeeded."""
+    return {k.split("/")[1]: v in ("-", "") for k, v in res.items()
+            if k.startswith("sample/") and k.endswith("/failures")}
+
+
+def paired(run: dict, base: dict, fam: dict) -> list[dict]:
+    """Per family (and ``all``) over the samples in both runs: succeeded in both, gained (only in
+    ``run``), lost (only in ``base``), and the exact two-sided McNemar p-value of gained vs lost."""
+    from scipy.stats import binomtest
+
+    common = sorted(set(run) & set(base))
+    table = []
+    for f in [*sorted({fam.get(n, "?") for n in common}), "all"]:
+        names = [n for n in common if f == "all" or fam.get(n, "?") == f]
+        gained = sum(run[n] and not base[n] for n in names)
+        lost = sum(base[n] and not run[n] for n in names)
+        p = binomtest(gained, gained + lost).pvalue if gained + lost else 1.0
+        table.append({"family": f, "samples": len(names), "both": sum(run[n] and base[n] for n in names),
+                      "gained": gained, "lost": lost, "mcnemar_p": float(p)})
+    return table
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--data", required=True, help="the folder given to 'sewnb drape --data'")
     ap.add_argument("--json", required=True, action="append",
                     help="the file given to 'sewnb drape --json' (repeatable: a run split in parts)")
     ap.add_argument("--out", default=None, help="also write the per-family numbers as flat JSON")
+    ap.add_argument("--baseline", action="append", default=None,
+                    help="a 'sewnb drape --json' file of another run of the same samples (repeatable): "
+                         "print the garments gained and lost against it")
     args = ap.parse_args(argv)
     from sewnb.commands.drape import find_specs
 
-    res = {}
-    for j in args.json:
-        res.update(json.loads(Path(j).read_text()))
+    res = read_reports(args.json)
     fam = {}
     for s in find_specs(args.data):
         name = s.parent.name if s.name.endswith("_specification.json") else s.stem
@@ -92,6 +130,9 @@ def main(argv=None):
     table.append({"family": "all", **tot, "dsr": tot["succeeded"] / max(tot["samples"], 1),
                   "seconds_median": float(np.median(every)) if every else float("nan")})
     emit(table, title=f"DSR per family: {args.data}", json_path=args.out, key="family")
+    if args.baseline:
+        emit(paired(outcomes(res), outcomes(read_reports(args.baseline)), fam),
+             title=f"paired with {', '.join(args.baseline)}", key="family")
     return 0
 
 

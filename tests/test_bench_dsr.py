@@ -34,3 +34,16 @@ def test_families_kinds_regions_and_later_reports_override(tmp_path):
     assert r["dress/body_penetration"] == 1 and r["dress/seams_open"] == 1 and r["dress/pen_armpit"] == 1
     assert r["all/pen_legs"] == 0 and r["pants/succeeded"] == 1 and r["skirt/dsr"] == 1.0
     assert r["all/seconds_median"] == 6.0
+
+
+def test_paired_counts_gains_losses_and_an_exact_mcnemar_p():
+    bench = load_bench()
+    run = {"a": True, "b": True, "c": False, "d": True, "e": True}
+    base = {"a": True, "b": False, "c": True, "d": False, "x": True}  # e and x are in one run only
+    fam = {"a": "skirt", "b": "skirt", "c": "top", "d": "top"}
+    t = {r["family"]: r for r in bench.paired(run, base, fam)}
+    assert (t["all"]["samples"], t["all"]["both"], t["all"]["gained"], t["all"]["lost"]) == (4, 1, 2, 1)
+    assert t["skirt"]["gained"] == 1 and t["top"]["lost"] == 1 and t["top"]["gained"] == 1
+    assert abs(t["all"]["mcnemar_p"] - 1.0) < 1e-12  # 2 vs 1 discordant pairs: p = 1
+    lopsided = bench.paired({str(i): True for i in range(10)}, {str(i): False for i in range(10)}, {})
+    assert abs(lopsided[-1]["mcnemar_p"] - 2 * 0.5 ** 10) < 1e-12
