@@ -38,7 +38,8 @@ def variant_config(preset: str, steps: int, over: dict) -> dict:
     cfg = vae_train.preset_config(preset, steps)
     for key, value in over.items():
         section, _, name = key.partition(".")
-        if section not in cfg or name not in cfg[section]:
+        known = cfg.get(section, {}).keys() | (vae_train.OPTIONAL_SAMPLING.keys() if section == "sampling" else set())
+        if name not in known:
             raise SystemExit(f"unknown config key {key!r} (sections: {sorted(cfg)})")
         cfg[section][name] = value
     return cfg
@@ -67,7 +68,8 @@ def main(argv=None):
         rows.append({"variant": name, "overrides": json.dumps(over), "params": met["n_params"],
                      "train_s": round(wall), "val_loss": met["val"][-1]["val_loss"], "iou": s["iou"],
                      "chamfer_cm": s["chamfer_cm"], "edge_acc": s["edge_acc"],
-                     "edge_acc_sharp": s["edge_acc_sharp"], "edge_acc_smooth": s["edge_acc_smooth"], "endpoint_med_cm": s["endpoint_med_cm"]})
+                     "edge_acc_sharp": s["edge_acc_sharp"], "edge_acc_smooth": s["edge_acc_smooth"],
+                     "endpoint_med_cm": s["endpoint_med_cm"]})
         print(rows[-1], flush=True)
     emit(rows, f"{args.preset} variants, {args.steps} steps, scored on {len(val_items)} validation panels of {args.data}",
          args.json, key="variant")

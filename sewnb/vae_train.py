@@ -53,8 +53,11 @@ _TUTORIAL = {
     # per_edge 1.0, 1,000 steps (benchmarks/compare_vae_configs.py --n 128): edge-count acc 0.125 vs 0.359, IoU
     # 0.847 vs 0.859; no better on panels with smooth vertices (0.023 vs 0.182), so uniform points stay
     "sampling": dict(n_boundary=256, n_query=1024, uniform=0.2, near_boundary=0.55, near_endpoint=0.25,
-                     sigma_boundary=[0.01, 0.08], sigma_endpoint=0.03, max_segment=0.01, pool=8, per_edge=0.0),
+                     sigma_boundary=[0.01, 0.08], sigma_endpoint=0.03, max_segment=0.01, pool=8),
 }
+# sampling keys a preset may leave out (the shipped checkpoint's config predates them), with the value
+# that the dataset uses then; compare_vae_configs.py may override them
+OPTIONAL_SAMPLING = {"per_edge": 0.0}
 _PAPER = {  # the paper gives no sizes; these follow DeepSDF/ISP-scale decoders and a full PT encoder
     "model": VAEConfig(z_dim=64, enc_channels=(64, 128, 256, 512), enc_k=16, enc_stride=4, enc_blocks=2,
                        dec_hidden=512, dec_layers=8, n_freq=8, act="softplus").to_dict(),
@@ -152,7 +155,8 @@ class PanelFieldDataset(torch.utils.data.Dataset):
     def _draw(self, i: int, epoch: int) -> dict:
         rng = np.random.default_rng([self.seed, epoch, i])
         o, ends, s = self.outlines[i], self.endpoints[i], self.sampling
-        boundary = fields.boundary_points(o.loop, s["n_boundary"], rng, ends, s.get("per_edge", 0.0))
+        per_edge = s.get("per_edge", OPTIONAL_SAMPLING["per_edge"])
+        boundary = fields.boundary_points(o.loop, s["n_boundary"], rng, ends, per_edge)
         # float32 (what the model sees) from the start, so the targets are exact for the stored queries
         q = fields.sample_queries(o.loop, ends, s["n_query"], self.mix, rng).astype(np.float32)
         qd = q.astype(np.float64)
@@ -167,7 +171,7 @@ class PanelFieldDataset(torch.utils.data.Dataset):
     def boundary_batch(self, idx, n: int | None = None, epoch: int = 0) -> torch.Tensor:
         """Encoder inputs (B, Nb, 2) of panels ``idx`` (deterministic: epoch 0 unless given)."""
         n = n or self.sampling["n_boundary"]
-        per_edge = self.sampling.get("per_edge", 0.0)
+        per_edge = self.sampling.get("per_edge", OPTIONAL_SAMPLING["per_edge"])
         pts = [fields.boundary_points(self.outlines[i].loop, n, np.random.default_rng([self.seed, epoch, int(i)]),
                                       self.endpoints[i], per_edge) for i in idx]
         return torch.as_tensor(np.stack(pts), dtype=torch.float32)
