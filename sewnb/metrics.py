@@ -60,6 +60,18 @@ def boundary_chamfer(a, b, spacing: float = 0.25) -> float:
     return float(0.5 * (da.mean() + db.mean()))
 
 
+def outline_length(points) -> float:
+    """Length (cm) of a closed outline ``(n, 2)`` (last point joined to the first)."""
+    p = np.asarray(points, float)
+    return float(np.linalg.norm(p - np.roll(p, 1, axis=0), axis=1).sum()) if len(p) > 1 else 0.0
+
+
+def length_ratio(pred, true) -> float:
+    """Decoded outline length over the true one. A rippled or comb-shaped zero level (thin fingers
+    of d_c < 0) barely moves IoU and Chamfer but makes this well above 1."""
+    return outline_length(pred) / outline_length(true)
+
+
 def hungarian(cost) -> tuple[np.ndarray, np.ndarray]:
     """Rows and columns of the minimum-cost assignment of a (n, m) cost matrix (min(n, m) pairs)."""
     cost = np.asarray(cost, dtype=float)

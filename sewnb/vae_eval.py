@@ -29,6 +29,8 @@ MESH_DEFAULTS = dict(resolution=128, eps=0.05, converge_tol=0.03, cluster_eps=0.
 # tangent-continuous curve, invisible to an encoder of uniform boundary positions (Sec. 3.1). The
 # edge-count accuracy is also reported separately for panels with and without such a vertex.
 SMOOTH_TURN_DEG = 5.0
+# a decoded outline this much longer than the true one is counted as rippled (``rippled_share``)
+RIPPLED_LENGTH_RATIO = 1.2
 
 
 def encode(model, dataset, idx=None, batch_size: int = 64) -> torch.Tensor:
@@ -64,9 +66,10 @@ def score_panel(mesh, frame, panel) -> dict:
     row = dict(n_edges_true=int(panel.n_edges), n_edges_pred=int(mesh.n_edges), empty=bool(len(mesh.loop) < 3),
                n_smooth=smooth_vertices(panel))
     if row["empty"]:
-        return {**row, "iou": 0.0, "chamfer_cm": float("nan"), "endpoint_cm": float("nan")}
+        return {**row, "iou": 0.0, **dict.fromkeys(("chamfer_cm", "endpoint_cm", "length_ratio"), float("nan"))}
     loop = frame.to_cm(mesh.boundary())
     return {**row, "iou": M.polygon_iou(loop, true_poly), "chamfer_cm": M.boundary_chamfer(loop, true_poly),
+            "length_ratio": M.length_ratio(loop, true_poly),
             "endpoint_cm": M.endpoint_error(frame.to_cm(mesh.endpoints), true_ends)}
 
 
@@ -87,7 +90,7 @@ def _one_by_one(model, z, mesh_kw):
 
 def _failed(panel) -> dict:
     return dict(n_edges_true=int(panel.n_edges), n_edges_pred=0, empty=True, n_smooth=smooth_vertices(panel), iou=0.0,
-                chamfer_cm=float("nan"), endpoint_cm=float("nan"))
+                chamfer_cm=float("nan"), endpoint_cm=float("nan"), length_ratio=float("nan"))
 
 
 def reconstruct(model, dataset, batch_size: int = 16, mesh_kw: dict | None = None, progress: bool = True,
@@ -124,7 +127,8 @@ def summarize(rows: list[dict]) -> list[dict]:
     """One row overall and one per panel family: n, mean IoU, mean Chamfer (cm), edge-count
     accuracy (all panels; ``edge_acc_sharp`` over panels whose every vertex turns by at least
     :data:`SMOOTH_TURN_DEG`, ``edge_acc_smooth`` over the others, ``smooth_share`` of them; nan
-    where a group has none), median endpoint error (cm), ms per panel."""
+    where a group has none), the median decoded/true outline length and the share of panels above
+    :data:`RIPPLED_LENGTH_RATIO`, median endpoint error (cm), ms per panel."""
     def acc(rs):
         return M.edge_count_accuracy([r["n_edges_pred"] for r in rs], [r["n_edges_true"] for r in rs])
 
@@ -132,12 +136,15 @@ def summarize(rows: list[dict]) -> list[dict]:
         ch = np.array([r["chamfer_cm"] for r in rs], float)
         ep = np.array([r["endpoint_cm"] for r in rs], float)
         smooth = [r for r in rs if r["n_smooth"]]
+        lr = np.array([r.get("length_ratio", np.nan) for r in rs], float)
         return {"group": name, "n": len(rs), "iou": float(np.mean([r["iou"] for r in rs])),
                 "iou_min": float(np.min([r["iou"] for r in rs])),
                 "chamfer_cm": float(np.nanmean(ch)) if np.isfinite(ch).any() else float("nan"),
                 "edge_acc": acc(rs),
                 "edge_acc_sharp": acc([r for r in rs if not r["n_smooth"]]), "edge_acc_smooth": acc(smooth),
                 "smooth_share": len(smooth) / len(rs),
+                "length_ratio_med": float(np.nanmedian(lr)) if np.isfinite(lr).any() else float("nan"),
+                "rippled_share": float(np.mean(lr > RIPPLED_LENGTH_RATIO)),
                 "endpoint_med_cm": float(np.nanmedian(ep)) if np.isfinite(ep).any() else float("nan"),
                 "empty": int(sum(r["empty"] for r in rs)),
                 "mesh_errors": int(sum(r.get("error") is not None for r in rs)),

@@ -67,3 +67,12 @@ def test_match_panels_by_iou():
 ])
 def test_panel_family(name, family):
     assert M.panel_family(name) == family
+
+
+def test_length_ratio_is_one_for_the_same_outline_and_grows_with_ripples():
+    t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    circle = np.stack([np.cos(t), np.sin(t)], 1) * 10
+    assert abs(M.outline_length(circle) - 2 * np.pi * 10) < 0.01
+    assert abs(M.length_ratio(circle, circle) - 1.0) < 1e-12
+    comb = circle * (1 + 0.1 * np.sin(40 * t))[:, None]  # fingers: IoU stays high, the outline doubles
+    assert M.length_ratio(comb, circle) > 2.5 and M.polygon_iou(comb, circle) > 0.85
