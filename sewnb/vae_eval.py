@@ -5,8 +5,9 @@ the encoder sees ``n_boundary`` boundary points (fixed seed), ``z = mu``, the de
 meshed by :func:`sewnb.meshing.extract_meshes` (grid, zero-level projection, UDF endpoints,
 DBSCAN), and the meshed loop is mapped back to cm with the panel's frame. Metrics
 (:mod:`sewnb.metrics`, all in cm): IoU with the true outline, symmetric boundary Chamfer,
-edge count (number of detected endpoints vs the panel's edges), Hungarian endpoint error,
-and the meshing + endpoint time per panel.
+edge count (number of detected endpoints vs the panel's edges; also split by whether the panel
+has a vertex the outline runs smoothly through), Hungarian endpoint error, the decoded/true
+outline length (ripples), and the meshing + endpoint time per panel.
 """
 from __future__ import annotations
 
@@ -89,8 +90,8 @@ def _one_by_one(model, z, mesh_kw):
 
 
 def _failed(panel) -> dict:
-    return dict(n_edges_true=int(panel.n_edges), n_edges_pred=0, empty=True, n_smooth=smooth_vertices(panel), iou=0.0,
-                chamfer_cm=float("nan"), endpoint_cm=float("nan"), length_ratio=float("nan"))
+    return dict(n_edges_true=int(panel.n_edges), n_edges_pred=0, empty=True, n_smooth=smooth_vertices(panel),
+                iou=0.0, chamfer_cm=float("nan"), endpoint_cm=float("nan"), length_ratio=float("nan"))
 
 
 def reconstruct(model, dataset, batch_size: int = 16, mesh_kw: dict | None = None, progress: bool = True,
