@@ -37,12 +37,16 @@ def polygon_iou(a, b) -> float:
     return float(pa.intersection(pb).area / union) if union > 0 else 0.0
 
 
+def _closed_segment_lengths(p: np.ndarray) -> np.ndarray:
+    """Lengths of the segments of a closed polyline ``(n, 2)``, the last one back to the start."""
+    return np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
+
+
 def resample_closed(points, spacing: float | None = None, n: int | None = None) -> np.ndarray:
     """A closed polyline (n,2) resampled uniformly in arc length (``n`` points or ~``spacing`` apart)."""
     p = np.asarray(points, dtype=float)
     q = np.vstack([p, p[:1]])
-    seg = np.linalg.norm(np.diff(q, axis=0), axis=1)
-    s = np.concatenate([[0.0], np.cumsum(seg)])
+    s = np.concatenate([[0.0], np.cumsum(_closed_segment_lengths(p))])
     total = s[-1]
     if total <= 0:
         return p[:1].copy()
@@ -63,7 +67,7 @@ def boundary_chamfer(a, b, spacing: float = 0.25) -> float:
 def outline_length(points) -> float:
     """Length (cm) of a closed outline ``(n, 2)`` (last point joined to the first)."""
     p = np.asarray(points, float)
-    return float(np.linalg.norm(p - np.roll(p, 1, axis=0), axis=1).sum()) if len(p) > 1 else 0.0
+    return float(_closed_segment_lengths(p).sum()) if len(p) > 1 else 0.0
 
 
 def length_ratio(pred, true) -> float:

@@ -127,6 +127,7 @@ class PanelFieldDataset(torch.utils.data.Dataset):
         self.mix = query_mix(sampling)
         self.epoch = 0
         self.pool = int(self.sampling.get("pool", 0) or 0)
+        self.per_edge = self.sampling.get("per_edge", OPTIONAL_SAMPLING["per_edge"])
         self._cache: dict = {}
         self.names, self.frames, self.outlines, self.endpoints, self.panels = [], [], [], [], []
         for pat, name, panel in tqdm(list(items), desc="outlines", disable=not progress, leave=False):
@@ -155,8 +156,7 @@ class PanelFieldDataset(torch.utils.data.Dataset):
     def _draw(self, i: int, epoch: int) -> dict:
         rng = np.random.default_rng([self.seed, epoch, i])
         o, ends, s = self.outlines[i], self.endpoints[i], self.sampling
-        per_edge = s.get("per_edge", OPTIONAL_SAMPLING["per_edge"])
-        boundary = fields.boundary_points(o.loop, s["n_boundary"], rng, ends, per_edge)
+        boundary = fields.boundary_points(o.loop, s["n_boundary"], rng, ends, self.per_edge)
         # float32 (what the model sees) from the start, so the targets are exact for the stored queries
         q = fields.sample_queries(o.loop, ends, s["n_query"], self.mix, rng).astype(np.float32)
         qd = q.astype(np.float64)
@@ -171,9 +171,8 @@ class PanelFieldDataset(torch.utils.data.Dataset):
     def boundary_batch(self, idx, n: int | None = None, epoch: int = 0) -> torch.Tensor:
         """Encoder inputs (B, Nb, 2) of panels ``idx`` (deterministic: epoch 0 unless given)."""
         n = n or self.sampling["n_boundary"]
-        per_edge = self.sampling.get("per_edge", OPTIONAL_SAMPLING["per_edge"])
         pts = [fields.boundary_points(self.outlines[i].loop, n, np.random.default_rng([self.seed, epoch, int(i)]),
-                                      self.endpoints[i], per_edge) for i in idx]
+                                      self.endpoints[i], self.per_edge) for i in idx]
         return torch.as_tensor(np.stack(pts), dtype=torch.float32)
 
 

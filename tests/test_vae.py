@@ -269,7 +269,7 @@ def test_summary_splits_edge_count_accuracy_by_smooth_vertices():
     assert s["skirt"]["edge_acc_smooth"] == 0.0 and np.isnan(s["wb"]["edge_acc_sharp"])
 
 
-def test_score_panel_counts_the_smooth_vertices():
+def test_smooth_vertices_counts_a_collinear_split():
     # a square with its bottom edge split at the middle: one vertex the outline runs straight through
     p = Panel("sq", [[0, 0], [25, 0], [50, 0], [50, 50], [0, 50]], [Edge(i, (i + 1) % 5) for i in range(5)])
     assert vae_eval.smooth_vertices(p) == 1

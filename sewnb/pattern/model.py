@@ -83,16 +83,14 @@ class Panel:
         Near 0, the outline runs straight or smoothly through the vertex (a collinear split, a
         tangent-continuous curve), so boundary *positions* alone do not show it. A zero-length
         tangent gives ``nan``."""
-        n = self.n_edges
-        out = np.full(n, np.nan)
-        for k in range(n):
-            a, b = self.edge_points((k - 1) % n, np.array([1.0 - 1e-4, 1.0]))
-            c, d = self.edge_points(k, np.array([0.0, 1e-4]))
-            t1, t2 = b - a, d - c
-            norm = np.linalg.norm(t1) * np.linalg.norm(t2)
-            if norm > 0:
-                out[k] = np.degrees(np.arccos(np.clip(t1 @ t2 / norm, -1.0, 1.0)))
-        return out
+        if not self.edges:
+            return np.zeros(0)
+        t = np.array([0.0, 1e-4, 1.0 - 1e-4, 1.0])
+        p = np.stack([self.edge_points(i, t) for i in range(self.n_edges)])  # (n, 4, 2)
+        t_in, t_out = np.roll(p[:, 3] - p[:, 2], 1, axis=0), p[:, 1] - p[:, 0]  # previous edge's end, this start
+        norm = np.linalg.norm(t_in, axis=1) * np.linalg.norm(t_out, axis=1)
+        cos = np.einsum("ij,ij->i", t_in, t_out) / np.where(norm > 0, norm, np.nan)
+        return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
 
     def edge_ends(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         e = self.edges[i]
