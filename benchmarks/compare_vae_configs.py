@@ -38,7 +38,7 @@ def variant_config(preset: str, steps: int, over: dict) -> dict:
     cfg = vae_train.preset_config(preset, steps)
     for key, value in over.items():
         section, _, name = key.partition(".")
-        known = cfg.get(section, {}).keys() | (vae_train.OPTIONAL_SAMPLING.keys() if section == "sampling" else set())
+        known = cfg.get(section, {}).keys() | vae_train.OPTIONAL.get(section, {}).keys()
         if name not in known:
             raise SystemExit(f"unknown config key {key!r} (sections: {sorted(cfg)})")
         cfg[section][name] = value
@@ -69,7 +69,8 @@ def main(argv=None):
                      "train_s": round(wall), "val_loss": met["val"][-1]["val_loss"], "iou": s["iou"],
                      "chamfer_cm": s["chamfer_cm"], "edge_acc": s["edge_acc"],
                      "edge_acc_sharp": s["edge_acc_sharp"], "edge_acc_smooth": s["edge_acc_smooth"],
-                     "endpoint_med_cm": s["endpoint_med_cm"]})
+                     "endpoint_med_cm": s["endpoint_med_cm"], "length_ratio_med": s["length_ratio_med"],
+                     "rippled_share": s["rippled_share"]})
         print(rows[-1], flush=True)
     emit(rows, f"{args.preset} variants, {args.steps} steps, scored on {len(val_items)} validation panels of {args.data}",
          args.json, key="variant")

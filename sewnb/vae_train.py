@@ -55,9 +55,10 @@ _TUTORIAL = {
     "sampling": dict(n_boundary=256, n_query=1024, uniform=0.2, near_boundary=0.55, near_endpoint=0.25,
                      sigma_boundary=[0.01, 0.08], sigma_endpoint=0.03, max_segment=0.01, pool=8),
 }
-# sampling keys a preset may leave out (the shipped checkpoint's config predates them), with the value
-# that the dataset uses then; compare_vae_configs.py may override them
-OPTIONAL_SAMPLING = {"per_edge": 0.0}
+# keys a preset may leave out (the shipped checkpoint's config predates them), per section, with the
+# value used then; compare_vae_configs.py may override them. loss.freq_anneal: the fraction of the
+# steps over which the decoder's Fourier octaves open one by one (coarse to fine; 0: all from the start)
+OPTIONAL = {"sampling": {"per_edge": 0.0}, "loss": {"freq_anneal": 0.0}}
 _PAPER = {  # the paper gives no sizes; these follow DeepSDF/ISP-scale decoders and a full PT encoder
     "model": VAEConfig(z_dim=64, enc_channels=(64, 128, 256, 512), enc_k=16, enc_stride=4, enc_blocks=2,
                        dec_hidden=512, dec_layers=8, n_freq=8, act="softplus").to_dict(),
@@ -127,7 +128,7 @@ class PanelFieldDataset(torch.utils.data.Dataset):
         self.mix = query_mix(sampling)
         self.epoch = 0
         self.pool = int(self.sampling.get("pool", 0) or 0)
-        self.per_edge = self.sampling.get("per_edge", OPTIONAL_SAMPLING["per_edge"])
+        self.per_edge = self.sampling.get("per_edge", OPTIONAL["sampling"]["per_edge"])
         self._cache: dict = {}
         self.names, self.frames, self.outlines, self.endpoints, self.panels = [], [], [], [], []
         for pat, name, panel in tqdm(list(items), desc="outlines", disable=not progress, leave=False):
@@ -250,13 +251,18 @@ def train_vae(config: dict, train_items, val_items=None, run_dir=None, progress:
         val_set = PanelFieldDataset(val_items, config["sampling"], config["loss"]["udf_trunc"], seed=tcfg.seed + 1,
                                     fixed=True)
     loss_cfg = config["loss"]
+    anneal_steps = float(loss_cfg.get("freq_anneal", OPTIONAL["loss"]["freq_anneal"])) * tcfg.steps
+    decoder = model.decoder
 
     def loss_fn(m, batch):
+        if anneal_steps > 0:  # reads the trainer's step, so a resumed run continues the schedule
+            decoder.freq_alpha = decoder.n_freq * min(1.0, trainer.step / anneal_steps)
         return vae_loss(m, batch, loss_cfg)
 
     trainer = Trainer(model, loss_fn, train_set, tcfg, val_set=val_set, run_dir=run_dir, progress=progress)
     t0 = time.time()
     hist = trainer.fit()
+    decoder.freq_alpha = None
     last_logs = hist["logs"][-1] if hist["logs"] else {}
     metrics = {
         "train_wall_s": round(hist["wall_s"], 1), "steps": tcfg.steps, "final_loss": hist["loss"][-1] if hist["loss"] else None,

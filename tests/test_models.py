@@ -77,6 +77,16 @@ def test_fourier_features_shape_and_values():
     assert torch.allclose(f[0, 2], torch.sin(torch.tensor(np.pi * 0.25)))  # l = 0, x-coordinate
 
 
+def test_fourier_features_coarse_to_fine_weights():
+    x = torch.tensor([[0.3, -0.7]])
+    full = fourier_features(x, 3)
+    assert torch.equal(fourier_features(x, 3, None), full) and torch.allclose(fourier_features(x, 3, 3.0), full)
+    assert torch.equal(fourier_features(x, 3, 0.0)[0, 2:], torch.zeros(12))  # only x itself
+    f = fourier_features(x, 3, 1.5)  # octave 0 open, octave 1 half (w = 0.5), octave 2 shut
+    w = torch.tensor([1.0, 0.5, 0.0]).repeat(2)  # per coordinate
+    assert torch.allclose(f[0, 2:8], full[0, 2:8] * w) and torch.allclose(f[0, 8:], full[0, 8:] * w)
+
+
 def test_vae_shapes_field_fn_and_conditioning():
     torch.manual_seed(0)
     vae = PanelVAE(SMALL).eval()

@@ -126,6 +126,19 @@ def test_short_training_reduces_the_loss():
     assert first["val_loss"] < 0.2
 
 
+def test_frequency_annealing_opens_the_octaves_during_training(monkeypatch):
+    cfg = tiny_config(steps=10)
+    cfg["loss"]["freq_anneal"] = 0.5  # octaves open over the first 5 steps
+    model = build_vae(cfg)
+    seen = []
+    real = vae_train.vae_loss
+    monkeypatch.setattr(vae_train, "vae_loss", lambda m, b, c: (seen.append(m.decoder.freq_alpha), real(m, b, c))[1])
+    vae_train.train_vae(cfg, items(4), None, progress=False, model=model)
+    assert seen[0] == 0.0 and seen[-1] == model.decoder.n_freq
+    assert np.allclose(seen[:6], np.linspace(0, 4, 6)) and all(a == 4 for a in seen[5:])
+    assert model.decoder.freq_alpha is None  # inference sees every octave
+
+
 def test_split_files_is_deterministic_and_disjoint(tmp_path):
     for i in range(30):
         pat = Pattern(f"g{i:02d}", {"a": rect_panel("a", 20, 30)}, [])

@@ -63,13 +63,22 @@ class VAEConfig:
         return d
 
 
-def fourier_features(x: torch.Tensor, n_freq: int) -> torch.Tensor:
-    """``[x, sin(2^l pi x), cos(2^l pi x)]`` for l < n_freq: (..., 2) -> (..., 2 + 4 n_freq)."""
+def fourier_features(x: torch.Tensor, n_freq: int, alpha: float | None = None) -> torch.Tensor:
+    """``[x, w_l sin(2^l pi x), w_l cos(2^l pi x)]`` for l < n_freq: (..., 2) -> (..., 2 + 4 n_freq).
+
+    ``alpha`` (coarse-to-fine, as in BARF, Lin et al. 2021) opens the octaves one by one:
+    ``w_l = (1 - cos(pi clamp(alpha - l, 0, 1))) / 2``; ``None`` (or ``alpha >= n_freq``) is all ones.
+    """
     if n_freq <= 0:
         return x
     freqs = math.pi * 2.0 ** torch.arange(n_freq, dtype=x.dtype, device=x.device)
-    xf = (x.unsqueeze(-1) * freqs).flatten(-2)  # (..., 2*n_freq)
-    return torch.cat([x, torch.sin(xf), torch.cos(xf)], dim=-1)
+    xf = (x.unsqueeze(-1) * freqs).flatten(-2)  # (..., 2*n_freq), coordinate-major
+    sin, cos = torch.sin(xf), torch.cos(xf)
+    if alpha is not None and alpha < n_freq:
+        t = (alpha - torch.arange(n_freq, dtype=x.dtype, device=x.device)).clamp(0.0, 1.0)
+        w = (0.5 * (1.0 - torch.cos(math.pi * t))).repeat(x.shape[-1])
+        sin, cos = sin * w, cos * w
+    return torch.cat([x, sin, cos], dim=-1)
 
 
 CHUNK_QUERIES = 1024  # queries per pass of FiLMDecoder.forward_folded (128 hidden floats each: 512 KB)
@@ -89,6 +98,7 @@ class FiLMDecoder(nn.Module):
         nn.init.zeros_(self.film[-1].bias)
         self.act = nn.Softplus(beta=cfg.softplus_beta) if cfg.act == "softplus" else nn.SiLU()
         self.out = nn.Linear(H, 2)
+        self.freq_alpha: float | None = None  # set by training's coarse-to-fine schedule; None: all octaves
 
     def modulation(self, z: torch.Tensor) -> torch.Tensor:
         """Per-panel FiLM parameters (B, L, 2, 1, H): computed once, reused for every query."""
@@ -98,7 +108,7 @@ class FiLMDecoder(nn.Module):
         """x (B, N, 2), z (B, D) -> (B, N, 2) = [d_c, d_p]."""
         if mod is None:
             mod = self.modulation(z)
-        h = fourier_features(x, self.n_freq)
+        h = fourier_features(x, self.n_freq, self.freq_alpha)
         for i, lin in enumerate(self.layers):
             h = self.act(lin(h) * (1.0 + mod[:, i, 0]) + mod[:, i, 1])
         return self.out(h)
@@ -138,7 +148,8 @@ class FiLMDecoder(nn.Module):
             for r0 in range(a, b, per):
                 r1 = min(b, r0 + per)
                 for q0 in range(0, N, step):
-                    h = fourier_features(x[r0:r1, q0:q0 + step].reshape(-1, 2), self.n_freq)
+                    h = fourier_features(x[r0:r1, q0:q0 + step].reshape(-1, 2), self.n_freq,
+                                         self.freq_alpha)
                     for bias, weight in folded:
                         h = self.act(torch.addmm(bias[p, 0], h, weight[p]))
                     by_row.setdefault(r0, []).append(self.out(h).view(r1 - r0, -1, 2))
