@@ -11,7 +11,8 @@ count of each failure kind per family (a sample may fail several ways), each bod
 failure under the body region holding most of its crossing edges (``pen_<region>``, by
 ``sewnb.dsr.main_region`` as ``sewnb.dsr.summarize`` files them), and the median seconds per
 garment. Later ``--json`` files override earlier ones sample by sample (a re-run of some samples
-replaces their rows).
+replaces their rows). Reports that have ``self_edges_start`` (the cloth's self-crossings after the
+pre-wrap, before the first frame) also get the DSR per bin of it.
 
 ``--baseline F`` (repeatable like ``--json``) compares the run with another one of the same samples,
 garment by garment: per family, how many succeed in both, only in the run (gained) or only in the
@@ -85,6 +86,25 @@ def paired(run: dict, base: dict, fam: dict) -> list[dict]:
     return table
 
 
+START_BINS = (0, 1, 51, 151)  # self-crossing edges where the drape started: 0, 1-50, 51-150, > 150
+
+
+def by_start_crossings(res: dict) -> list[dict]:
+    """Samples and successes per bin of :data:`START_BINS` of ``self_edges_start`` (the cloth's
+    self-crossings after the pre-wrap, before the first frame); empty for reports without it."""
+    ok = outcomes(res)
+    start = {n: float(res[f"sample/{n}/self_edges_start"]) for n in ok if f"sample/{n}/self_edges_start" in res}
+    table = []
+    for i, lo in enumerate(START_BINS):
+        hi = START_BINS[i + 1] if i + 1 < len(START_BINS) else None
+        names = [n for n, v in start.items() if v >= lo and (hi is None or v < hi)]
+        label = f">= {lo}" if hi is None else (f"{lo}" if hi == lo + 1 else f"{lo}-{hi - 1}")
+        n_ok = sum(ok[n] for n in names)
+        table.append({"start_crossings": label, "samples": len(names), "succeeded": n_ok,
+                      "dsr": n_ok / len(names) if names else float("nan")})
+    return table if start else []
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--data", required=True, help="the folder given to 'sewnb drape --data'")
@@ -130,6 +150,10 @@ def main(argv=None):
     table.append({"family": "all", **tot, "dsr": tot["succeeded"] / max(tot["samples"], 1),
                   "seconds_median": float(np.median(every)) if every else float("nan")})
     emit(table, title=f"DSR per family: {args.data}", json_path=args.out, key="family")
+    start = by_start_crossings(res)
+    if start:
+        emit(start, title="DSR by the cloth's self-crossing edges at the start (after the pre-wrap)",
+             key="start_crossings")
     if args.baseline:
         emit(paired(outcomes(res), outcomes(read_reports(args.baseline)), fam),
              title=f"paired with {', '.join(args.baseline)}", key="family")

@@ -47,3 +47,17 @@ def test_paired_counts_gains_losses_and_an_exact_mcnemar_p():
     assert abs(t["all"]["mcnemar_p"] - 1.0) < 1e-12  # 2 vs 1 discordant pairs: p = 1
     lopsided = bench.paired({str(i): True for i in range(10)}, {str(i): False for i in range(10)}, {})
     assert abs(lopsided[-1]["mcnemar_p"] - 2 * 0.5 ** 10) < 1e-12
+
+
+def test_dsr_by_start_crossings_bins_the_samples():
+    res = {"sample/a/failures": "-", "sample/a/self_edges_start": 0,
+           "sample/b/failures": "self_intersection", "sample/b/self_edges_start": 40,
+           "sample/c/failures": "-", "sample/c/self_edges_start": 50,
+           "sample/d/failures": "body_penetration", "sample/d/self_edges_start": 151,
+           "sample/e/failures": "-"}  # no start count: left out
+    t = {r["start_crossings"]: r for r in load_bench().by_start_crossings(res)}
+    assert list(t) == ["0", "1-50", "51-150", ">= 151"]
+    assert (t["0"]["samples"], t["0"]["succeeded"]) == (1, 1)
+    assert (t["1-50"]["samples"], t["1-50"]["succeeded"], t["1-50"]["dsr"]) == (2, 1, 0.5)
+    assert t["51-150"]["samples"] == 0 and t[">= 151"]["succeeded"] == 0
+    assert load_bench().by_start_crossings({"sample/a/failures": "-"}) == []

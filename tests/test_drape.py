@@ -183,6 +183,13 @@ def test_penetrating_and_self_intersecting_garments_fail():
     gm2 = pm.garment_mesh(Pattern("x", {"s1": s1, "s2": s2}, []), 2.0)
     assert dsr.self_intersections(gm2.x0, gm2.faces) > 10
     assert dsr.self_intersections(*pm.garment_mesh(Pattern("y", {"s1": s1}, []), 2.0).x0[None], gm2.faces[:0]) == 0
+    # the start (gm.x0, after any pre-wrap) is counted too: crossed there, apart at the end
+    apart = gm2.x0.copy()
+    apart[gm2.panel_of_vertex == 1, 0] += 40.0
+    res2 = D.DrapeResult(apart, 10, True, False, 0.0, 0.0, 0.0, [], np.zeros(gm2.n_vertices, bool))
+    row2 = dsr.check(gm2, res2, FAR)
+    assert row2["self_edges"] == 0 and row2["self_edges_start"] == dsr.self_intersections(gm2.x0, gm2.faces) > 10
+    assert "self_intersection" not in row2["failures"]
 
 
 def test_crossing_counts_scale_with_one_over_the_resolution():

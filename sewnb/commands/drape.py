@@ -105,6 +105,7 @@ def run(args) -> int:
     table = [{"name": r["name"], "panels": r.get("panels", -1), "vertices": r.get("vertices", 0),
               "frames": r.get("frames", 0), "seconds": r.get("seconds", 0.0),
               "body_edges": r.get("body_edges", -1), "self_edges": r.get("self_edges", -1),
+              "self_edges_start": r.get("self_edges_start", -1),
               "seam_gap": round(float(r.get("seam_gap_max", float("nan"))), 3),
               "drop_cm": r.get("drop_cm", float("nan")), "contact": r.get("contact", float("nan")),
               "failures": ",".join(r.get("failures", [])) or "-"} for r in rows]
@@ -113,6 +114,7 @@ def run(args) -> int:
         emit(table, title=f"drape: {args.data}")
     emit([{"metric": k, "value": v} for k, v in s.items()], title="draping success rate (DSR)",
          json_path=args.json, key="metric",
-         extra={**{f"sample/{t['name']}/{k}": t[k] for t in table for k in ("failures", "seconds", "drop_cm", "contact", "body_edges", "self_edges", "seam_gap", "frames")},
+         extra={**{f"sample/{t['name']}/{k}": t[k] for t in table for k in ("failures", "seconds", "drop_cm", "contact", "body_edges", "self_edges", "self_edges_start",
+                                                                     "seam_gap", "frames")},
                 **{f"sample/{r['name']}/body_edges_{g}": r[f"body_edges_{g}"] for r in rows for g in REGIONS if f"body_edges_{g}" in r}})
     return 0
