@@ -38,7 +38,9 @@ _TUTORIAL = {
     # n_freq 5 (top band 16 pi; was 6, 32 pi): 1,000 steps each, 64 val panels of the pre-fix data (the
     # script that became benchmarks/compare_vae_configs.py): edge-count acc 0.36 vs 0.27, endpoint 2.3 vs
     # 2.5 cm, IoU 0.868 vs 0.870, val loss 0.075 vs 0.078. With 32 pi the decoded d_c of panels the
-    # decoder cannot fit ripples around zero with a 1/16 period (comb-shaped zero levels).
+    # decoder cannot fit ripples around zero with a 1/16 period (comb-shaped zero levels). n_freq 4 does not
+    # remove the combs that remain (session 16, compare_vae_configs.py --n 128, 1,000 steps): median length
+    # ratio 1.37 vs 1.28, edge-count acc 0.328 vs 0.359, IoU 0.859 both.
     "model": VAEConfig(z_dim=32, enc_channels=(32, 64, 128), enc_k=16, enc_stride=4, enc_blocks=1,
                        dec_hidden=128, dec_layers=4, n_freq=5, act="softplus").to_dict(),
     # lr 3e-3 (was 1e-3): after 300 steps val loss 0.126 vs 0.146, val IoU 0.69 vs 0.60 (64 val panels)
