@@ -92,6 +92,7 @@ class DrapeConfig:
     weld_distance: float = 1.5  # cm: stitched pairs this close are welded (start, and when the seams have closed); 0: off
     reweld_every: int = 30     # frames: after the seams have closed, weld the pairs that came within weld_distance since (0: only once)
     prewrap: bool = True       # wrap the flat panels around the body first (sewnb.placement)
+    armhole_bend: float = 0.0  # cm: bend each wrapped sleeve's armhole onto the bodice's over this length of sleeve (WrapConfig.armhole_bend; 0: off)
     pants_apart: bool = True   # garments with pants go on the legs-apart pose of a parametric body (drape_body)
     max_frames: int = 1200     # GarmentCodeData allows 2,400 frames before it calls a drape not static; at 400, 34 of the 39 generated garments that failed only not_static (gen200) were still settling
     static_move: float = 0.03  # cm per 1/30 s (GarmentCodeData: per frame), scaled by dt
@@ -697,9 +698,9 @@ def place_and_drape(gm, body, grid, cfg: DrapeConfig | None = None, progress=Fal
     drape it against ``grid``; returns (the wrapped GarmentMesh, DrapeResult)."""
     cfg = cfg or DrapeConfig()
     if cfg.prewrap:
-        from .placement import prewrap
+        from .placement import WrapConfig, prewrap
 
-        gm = prewrap(gm, body, grid)
+        gm = prewrap(gm, body, grid, WrapConfig(armhole_bend=cfg.armhole_bend))
     return gm, ClothSolver(gm, grid, cfg).run(progress=progress)
 
 

@@ -28,7 +28,10 @@ closed and never have to cross the body:
 * sleeves and pant legs are first centred on their limb's axis at every height (GarmentCode lays
   a sleeve half with its top seam on the arm's line, and the legs beside each other), and a wrapped
   sleeve is then slid along and turned about its arm onto the bodice's armhole
-  (:func:`fit_along_axis`).
+  (:func:`fit_along_axis`); with ``WrapConfig.armhole_bend`` its armhole is then bent onto the
+  bodice's, the sleeve behind it following less and less over that many cm
+  (:func:`_bend_onto_partners`: a tube round the arm and a bodice's armhole differ near the
+  shoulder and the underarm, where the two cloths started crossing).
 
 Torso and leg axes come from cross-sections of the body's SDF grid (centre of the inside
 cells); arm axes from the parametric body's shoulder-wrist chain (``FIT_MEAN_ALL`` for a mesh
@@ -57,6 +60,7 @@ class WrapConfig:
     blend: float = 6.0         # cm: pants blend from the leg wrap to the torso wrap over +-blend around the crotch
     centre_sleeves: bool = True  # centre each sleeve panel's width on the arm axis before wrapping (_centre_across)
     armhole_fit: bool = True   # slide and turn each wrapped sleeve along/about its arm onto the bodice's armhole (fit_along_axis)
+    armhole_bend: float = 0.0  # cm (> 0): bend each wrapped sleeve's armhole onto the bodice's, the displacement fading to none this far along the arm (_bend_onto_partners); 0: off
     fill_tight: float = 0.0    # (> 1) where a group's girth is shorter than the wrap's perimeter (a cuff smaller than the arm), stretch it round the whole perimeter instead of leaving its seams open across the limb, by at most this factor (arms only; 0: off)
 
 
@@ -519,6 +523,8 @@ def prewrap(gm, body=None, grid=None, cfg: WrapConfig | None = None):
         x[m] = sh + (x[m] - sh) @ _rotation_between(ep, e).T
         if cfg.armhole_fit:
             x[m] = _fit_to_partners(gm, x, m, sh, e)
+        if cfg.armhole_bend > 0:
+            x[m] = _bend_onto_partners(gm, x, m, sh, e, cfg.armhole_bend)
     return dataclasses.replace(gm, x0=x)
 
 
@@ -543,17 +549,57 @@ def _fit_to_partners(gm, x, m, origin, e):
     and the shoulder lift put it: their armhole seams started 5-15 cm apart."""
     if not len(gm.seams):
         return x[m]
+    p, q = _stitch_pairs(gm, x, m)
+    if len(p) < 3:
+        return x[m]
+    R, t = fit_along_axis(p, q, origin, e)
+    return origin + (x[m] - origin) @ R.T + t * e
+
+
+def _stitch_pairs(gm, x, m):
+    """Stitched points across the border of the vertex set ``m``: (P on the ``m`` side, Q their
+    partners on the rest), both (K, 3)."""
     i, j, k = gm.seams.T
     tt = gm.seam_t
     partner = (1 - tt)[:, None] * x[j] + tt[:, None] * x[k]
-    a = m[i] & ~m[j] & ~m[k]          # the arm's vertex i stitched to the rest
-    b = ~m[i] & m[j] & m[k]           # the rest's vertex i stitched to the arm
-    if a.sum() + b.sum() < 3:
+    a = m[i] & ~m[j] & ~m[k]          # m's vertex i stitched to the rest
+    b = ~m[i] & m[j] & m[k]           # the rest's vertex i stitched to m
+    return np.concatenate([x[i[a]], partner[b]]), np.concatenate([partner[a], x[i[b]]])
+
+
+def _bend_onto_partners(gm, x, m, origin, e, length):
+    """Positions of the vertices ``m`` (one wrapped sleeve) with its armhole moved onto its stitch
+    partners (the bodice's armhole) and the sleeve behind it following, less and less: a vertex
+    at angle ``theta`` about the arm axis (``origin``, ``e``) and ``s`` cm along it from the armhole
+    there moves by the armhole's gap at ``theta`` times ``max(0, 1 - s / length)``. A sleeve wrapped
+    round its arm and slid onto the armhole (:func:`_fit_to_partners`) still crosses the bodice near
+    the shoulder and the underarm, where the cap's tube and the bodice's armhole differ."""
+    if not len(gm.seams):
         return x[m]
-    p = np.concatenate([x[i[a]], partner[b]])
-    q = np.concatenate([partner[a], x[i[b]]])
-    R, t = fit_along_axis(p, q, origin, e)
-    return origin + (x[m] - origin) @ R.T + t * e
+    P, Q = _stitch_pairs(gm, x, m)
+    if len(P) < 3:
+        return x[m]
+    u1 = np.cross(e, [0.0, 0.0, 1.0])
+    u1 /= max(np.linalg.norm(u1), 1e-12)
+    u2 = np.cross(e, u1)
+
+    def angle(p):
+        d = p - origin
+        return np.arctan2(d @ u2, d @ u1)
+
+    th = angle(P)
+    order = np.argsort(th)
+    th, gap, s_ring = th[order], (Q - P)[order], ((P - origin) @ e)[order]
+    th_p = np.concatenate([th - 2 * np.pi, th, th + 2 * np.pi])  # periodic interpolation
+
+    def at(values, t):
+        return np.interp(t, th_p, np.concatenate([values] * 3))
+
+    p = x[m]
+    tv = angle(p)
+    s = (p - origin) @ e - at(s_ring, tv)
+    w = np.clip(1.0 - s / length, 0.0, 1.0)
+    return p + w[:, None] * np.stack([at(gap[:, c], tv) for c in range(3)], 1)
 
 
 def _centre_across(p, pid, s, u, target, w, bins):

@@ -246,3 +246,23 @@ def test_shoulder_bend_keeps_a_low_hinged_back_bodice_outside_the_body(grid, mon
     monkeypatch.setattr(P, "_clear_along", lambda p, *a, **k: p)  # the bend alone
     x = P.prewrap(gm, body, grid).x0
     assert (grid.query(x[back], with_grad=False) < -1.5).sum() > 100
+
+
+def test_armhole_bend_moves_the_ring_onto_its_partners_fading_along_the_arm():
+    from types import SimpleNamespace
+
+    origin, e = np.zeros(3), np.array([1.0, 0.0, 0.0])
+    th = np.linspace(-np.pi, np.pi, 24, endpoint=False)
+    ring = np.stack([np.zeros_like(th), 6 * np.cos(th), 6 * np.sin(th)], 1)        # the sleeve's armhole
+    gap = np.stack([-2.0 - np.cos(th), 0.5 * np.sin(th), np.zeros_like(th)], 1)     # to the bodice's
+    behind = [ring + s * e for s in (4.0, 8.0, 20.0)]                                 # the sleeve further out
+    x = np.concatenate([ring, *behind, ring + gap])
+    n = len(th)
+    m = np.zeros(len(x), bool)
+    m[: 4 * n] = True
+    idx = np.arange(n)
+    gm = SimpleNamespace(seams=np.stack([idx, 4 * n + idx, 4 * n + idx], 1), seam_t=np.zeros(n))
+    y = P._bend_onto_partners(gm, x, m, origin, e, length=8.0)
+    assert np.allclose(y[:n], ring + gap)                      # the armhole lands on the bodice's
+    assert np.allclose(y[n:2 * n], behind[0] + 0.5 * gap)      # half-way at length / 2
+    assert np.allclose(y[2 * n:], x[2 * n:m.sum()])            # untouched from ``length`` on
