@@ -139,7 +139,7 @@ def test_sleeves_are_wrapped_around_the_arm_itself(grid):
             break
     else:
         pytest.skip("no long-sleeved top among the seeds")
-    x = P.prewrap(gm, body, grid).x0[arm]
+    x = P.prewrap(gm, body, grid, P.WrapConfig(armhole_bend=0.0)).x0[arm]  # the wrap itself, not bent onto the armhole
     s = (x - sh) @ e
     for lo in (15.0, 25.0):
         sec = x[(s > lo) & (s < lo + 5)]
