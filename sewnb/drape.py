@@ -57,6 +57,7 @@ import torch
 
 from .errors import SewnbError
 from .panel_mesh import mesh_edges
+from .placement import WrapConfig, prewrap
 
 
 class DrapeDiverged(SewnbError):
@@ -92,7 +93,7 @@ class DrapeConfig:
     weld_distance: float = 1.5  # cm: stitched pairs this close are welded (start, and when the seams have closed); 0: off
     reweld_every: int = 30     # frames: after the seams have closed, weld the pairs that came within weld_distance since (0: only once)
     prewrap: bool = True       # wrap the flat panels around the body first (sewnb.placement)
-    armhole_bend: float = 24.0  # cm: bend each wrapped sleeve's armhole onto the bodice's over this length of sleeve (WrapConfig.armhole_bend; 0: off). The 128 GCD garments starting with >= 30 sleeve-bodice crossings: 80/128 vs 64/128 without (27 gained, 11 lost, McNemar p = 0.014); all 357 GCD 286 vs 269 (29 gained, 12 lost, p = 0.012); the 99 sleeved generated garments 72/99 vs 77/99 (13 gained, 18 lost, p = 0.47, within the noise)
+    armhole_bend: float = WrapConfig.armhole_bend  # cm (24): bend each wrapped sleeve's armhole onto the bodice's over this length of sleeve (WrapConfig.armhole_bend; 0: off). The 128 GCD garments starting with >= 30 sleeve-bodice crossings: 80/128 vs 64/128 without (27 gained, 11 lost, McNemar p = 0.014); all 357 GCD 286 vs 269 (29 gained, 12 lost, p = 0.012); the 99 sleeved generated garments 72/99 vs 77/99 (13 gained, 18 lost, p = 0.47, within the noise)
     pants_apart: bool = True   # garments with pants go on the legs-apart pose of a parametric body (drape_body)
     max_frames: int = 1200     # GarmentCodeData allows 2,400 frames before it calls a drape not static; at 400, 34 of the 39 generated garments that failed only not_static (gen200) were still settling
     static_move: float = 0.03  # cm per 1/30 s (GarmentCodeData: per frame), scaled by dt
@@ -698,8 +699,6 @@ def place_and_drape(gm, body, grid, cfg: DrapeConfig | None = None, progress=Fal
     drape it against ``grid``; returns (the wrapped GarmentMesh, DrapeResult)."""
     cfg = cfg or DrapeConfig()
     if cfg.prewrap:
-        from .placement import WrapConfig, prewrap
-
         gm = prewrap(gm, body, grid, WrapConfig(armhole_bend=cfg.armhole_bend))
     return gm, ClothSolver(gm, grid, cfg).run(progress=progress)
 

@@ -152,8 +152,8 @@ def check(gm, result, sdf_grid, th: Thresholds | None = None, body=None) -> dict
         reg = np.zeros(0, str)
     row.update({f"body_edges_{r}": int((reg == r).sum()) for r in REGIONS})
     row["self_edges"] = self_intersections(v, f)
-    # and where the drape started (after the pre-wrap): cloth that starts crossing itself rarely
-    # comes apart (reported, not a failure kind)
+    # and where the drape started (after the pre-wrap): garments that start crossing themselves fail
+    # more often (reported, not a failure kind)
     v0, f0, _ = gm.welded(gm.x0)
     row["self_edges_start"] = self_intersections(v0, f0)
     if row["body_edges"] > th.body_edges:

@@ -547,8 +547,6 @@ def _fit_to_partners(gm, x, m, origin, e):
     that their stitches to the rest of the garment (the armhole) are as short as possible. The
     sleeve is wrapped where GarmentCode placed it along the arm, the bodice where the torso wrap
     and the shoulder lift put it: their armhole seams started 5-15 cm apart."""
-    if not len(gm.seams):
-        return x[m]
     p, q = _stitch_pairs(gm, x, m)
     if len(p) < 3:
         return x[m]
@@ -558,7 +556,9 @@ def _fit_to_partners(gm, x, m, origin, e):
 
 def _stitch_pairs(gm, x, m):
     """Stitched points across the border of the vertex set ``m``: (P on the ``m`` side, Q their
-    partners on the rest), both (K, 3)."""
+    partners on the rest), both (K, 3); empty without seams."""
+    if not len(gm.seams):
+        return np.zeros((0, 3)), np.zeros((0, 3))
     i, j, k = gm.seams.T
     tt = gm.seam_t
     partner = (1 - tt)[:, None] * x[j] + tt[:, None] * x[k]
@@ -574,8 +574,6 @@ def _bend_onto_partners(gm, x, m, origin, e, length):
     there moves by the armhole's gap at ``theta`` times ``max(0, 1 - s / length)``. A sleeve wrapped
     round its arm and slid onto the armhole (:func:`_fit_to_partners`) still crosses the bodice near
     the shoulder and the underarm, where the cap's tube and the bodice's armhole differ."""
-    if not len(gm.seams):
-        return x[m]
     P, Q = _stitch_pairs(gm, x, m)
     if len(P) < 3:
         return x[m]
