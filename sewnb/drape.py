@@ -71,6 +71,8 @@ class DrapeConfig:
     stretch: float = 5.0e4     # k_s, g / s^2 (softer than real cloth: PD converges in few iterations)
     bend: float = 3.0e4        # k_b, g cm^2 / s^2: gravity bending length (k_b / rho g)^(1/3) = 11.5 cm (real cloth 2-4 cm, but softer cloth crumples at the 2 cm triangle scale and folds through itself). Every 5th generated garment drapes 29/31/36/34 of 40 at k_b = 3e5/1e5/3e4/1e4 (at 3e5, 25 cm, short sleeves stood out from the arm like card and the arm root cut through them)
     seam: float = 5.0e5        # k_seam per constraint, g / s^2
+    compression: float = 1.0   # smallest principal stretch the cloth takes for free (strain_target): 1 is as-rigid-as-possible (compression resisted
+                               # like stretch); below 1, triangles may shrink to it at no cost, as real cloth buckles below the 2 cm mesh instead of resisting
     attach: float = 2.0e4      # attachment spring, g / s^2
     gravity: float = 981.0     # cm / s^2
     dt: float = 1 / 30         # s per frame (frames are what the static test, damping, close_speed and max_step count)
@@ -94,6 +96,7 @@ class DrapeConfig:
     reweld_every: int = 30     # frames: after the seams have closed, weld the pairs that came within weld_distance since (0: only once)
     prewrap: bool = True       # wrap the flat panels around the body first (sewnb.placement)
     armhole_bend: float = WrapConfig.armhole_bend  # cm (24): bend each wrapped sleeve's armhole onto the bodice's over this length of sleeve (WrapConfig.armhole_bend; 0: off). The 128 GCD garments starting with >= 30 sleeve-bodice crossings: 80/128 vs 64/128 without (27 gained, 11 lost, McNemar p = 0.014); all 357 GCD 286 vs 269 (29 gained, 12 lost, p = 0.012); the 99 sleeved generated garments 72/99 vs 77/99 (13 gained, 18 lost, p = 0.47, within the noise)
+    max_lift: float = WrapConfig.max_lift  # cm (10): the most the pre-wrap lifts the garment so that its bodice can be bent over the shoulders (WrapConfig.max_lift)
     pants_apart: bool = True   # garments with pants go on the legs-apart pose of a parametric body (drape_body)
     max_frames: int = 1200     # GarmentCodeData allows 2,400 frames before it calls a drape not static; at 400, 34 of the 39 generated garments that failed only not_static (gen200) were still settling
     static_move: float = 0.03  # cm per 1/30 s (GarmentCodeData: per frame), scaled by dt
@@ -179,6 +182,41 @@ def polar_rotation(F: np.ndarray) -> np.ndarray:
                                  full_matrices=False)
         R[bad] = U @ Vt
     return R
+
+
+def _principal_stretches(C):
+    """Singular values (s1 >= s2) of F from ``C = F^T F`` (..., 2, 2), and ``C``'s eigenvector
+    angle ``theta`` (v1 = (cos, sin)); works on numpy arrays and torch tensors."""
+    lib = torch if isinstance(C, torch.Tensor) else np
+    a, b, d = C[..., 0, 0], C[..., 0, 1], C[..., 1, 1]
+    half_tr, disc = 0.5 * (a + d), lib.sqrt(0.25 * (a - d) ** 2 + b ** 2 + 1e-18)
+    l1, l2 = half_tr + disc, lib.clip(half_tr - disc, 0.0, None) if lib is np else (half_tr - disc).clamp_min(0.0)
+    return lib.sqrt(l1), lib.sqrt(l2), 0.5 * lib.arctan2(2 * b, a - d)
+
+
+def strain_target(F: np.ndarray, compression: float = 1.0) -> np.ndarray:
+    """The projection of each F (T, 3, 2) onto the deformations whose principal stretches lie in
+    ``[compression, 1]``: ``U clamp(S, compression, 1) V^T``. At ``compression = 1`` it is the
+    polar rotation (:func:`polar_rotation`, as-rigid-as-possible); below 1 a triangle may shrink
+    along a direction down to that stretch at no cost while stretching is resisted as before: a
+    tension-field cloth, which buckles into folds finer than the mesh rather than pushing back
+    (a sleeve's underarm, gathered into the armpit, otherwise held the sleeve out like card)."""
+    if compression >= 1.0:
+        return polar_rotation(F)
+    C = np.einsum("tki,tkj->tij", F, F)
+    s1, s2, th = _principal_stretches(C)
+    g1 = np.clip(s1, compression, 1.0) / np.maximum(s1, 1e-12)
+    g2 = np.clip(s2, compression, 1.0) / np.maximum(s2, 1e-12)
+    c, sn = np.cos(th), np.sin(th)
+    M = np.empty(C.shape)  # V diag(g) V^T
+    M[:, 0, 0] = g1 * c * c + g2 * sn * sn
+    M[:, 1, 1] = g1 * sn * sn + g2 * c * c
+    M[:, 0, 1] = M[:, 1, 0] = (g1 - g2) * c * sn
+    T = F @ M
+    flat = s2 < 1e-6  # a collapsed triangle: no direction to keep, rotate it back
+    if flat.any():
+        T[flat] = polar_rotation(F[flat])
+    return T
 
 
 def contact_offsets(gm, cfg: "DrapeConfig") -> np.ndarray:
@@ -332,7 +370,7 @@ class ClothSolver:
         B = self.B
         xf = x[self.F]  # (T,3,3)
         Fd = xf[:, 0, :, None] * B[:, 0, None, :] + xf[:, 1, :, None] * B[:, 1, None, :] + xf[:, 2, :, None] * B[:, 2, None, :]
-        R = polar_rotation(Fd)  # (T,3,2)
+        R = strain_target(Fd, self.cfg.compression)  # (T,3,2)
         contrib = self._wB[:, :, None, 0] * R[:, None, :, 0] + self._wB[:, :, None, 1] * R[:, None, :, 1]  # (T,3v,3k)
         return self._scatter @ contrib.reshape(-1, 3)
 
@@ -699,7 +737,7 @@ def place_and_drape(gm, body, grid, cfg: DrapeConfig | None = None, progress=Fal
     drape it against ``grid``; returns (the wrapped GarmentMesh, DrapeResult)."""
     cfg = cfg or DrapeConfig()
     if cfg.prewrap:
-        gm = prewrap(gm, body, grid, WrapConfig(armhole_bend=cfg.armhole_bend))
+        gm = prewrap(gm, body, grid, WrapConfig(armhole_bend=cfg.armhole_bend, max_lift=cfg.max_lift))
     return gm, ClothSolver(gm, grid, cfg).run(progress=progress)
 
 
@@ -749,8 +787,12 @@ class EnergyModel:
         det = (C[:, 0, 0] * C[:, 1, 1] - C[:, 0, 1] ** 2).clamp_min(1e-20)
         sd = det.sqrt()
         s = (C[:, 0, 0] + C[:, 1, 1] + 2 * sd).sqrt()
-        # ||F - R||^2 = tr(C) - 2 tr(sqrt C) + 2, tr(sqrt C) = s
-        e_s = c.stretch * (area * (C[:, 0, 0] + C[:, 1, 1] - 2 * s + 2)).sum()
+        if c.compression >= 1.0:  # ||F - R||^2 = tr(C) - 2 tr(sqrt C) + 2, tr(sqrt C) = s
+            e_s = c.stretch * (area * (C[:, 0, 0] + C[:, 1, 1] - 2 * s + 2)).sum()
+        else:  # ||F - strain_target(F)||^2: only stretches above 1 or below `compression` cost
+            s1, s2, _ = _principal_stretches(C)
+            excess = [torch.relu(v - 1.0) ** 2 + torch.relu(c.compression - v) ** 2 for v in (s1, s2)]
+            e_s = c.stretch * (area * (excess[0] + excess[1])).sum()
         Av = vertex_areas(area, self.faces, self.n)
         Lx = laplacian_apply(x, self.faces, cot)
         Ln = ((Lx**2).sum(-1) + 1e-18).sqrt()

@@ -248,10 +248,43 @@ def test_a_garment_that_fell_off_the_body_fails_as_slid_off():
         assert dsr.summarize([row])["fail_slid_off"] == int(failed)
 
 
-def test_implicit_gradient_matches_finite_differences():
+def test_strain_target_clamps_the_principal_stretches():
+    """``compression = 1`` is the polar rotation; below 1 the target keeps F's singular vectors
+    with its stretches clamped to [compression, 1] (SVD as the reference)."""
+    F = np.random.default_rng(3).normal(size=(64, 3, 2))
+    assert np.allclose(D.strain_target(F, 1.0), D.polar_rotation(F))
+    T = D.strain_target(F, 0.7)
+    for f, t in zip(F, T):
+        U, S, Vt = np.linalg.svd(f, full_matrices=False)
+        assert np.allclose(t, U @ np.diag(np.clip(S, 0.7, 1.0)) @ Vt, atol=1e-9)
+
+
+def test_compression_tolerant_energy_is_the_distance_to_the_strain_target():
+    """The torch stretch energy is ``k_s sum_t A_t ||F_t - strain_target(F_t)||^2``, the energy the
+    projective-dynamics local step projects onto: zero for a panel shrunk within the free range,
+    the as-rigid-as-possible energy for a stretched one."""
+    gm = hanging_square(h=3.0, size=9)
+    rest = torch.tensor(gm.rest2d, dtype=torch.float64)
+    flat = np.c_[gm.rest2d, np.zeros(len(gm.rest2d))]
+    for comp in (1.0, 0.7):
+        cfg = D.DrapeConfig(resolution=3.0, compression=comp, gravity=0.0, bend=0.0, seam=0.0)
+        model = D.EnergyModel(gm, FAR, cfg)
+        for scale in ((0.8, 1.0), (1.0, 1.3), (0.5, 1.2)):
+            x = flat * np.array([scale[0], scale[1], 1.0])
+            B, area, _ = D.rest_terms(rest, model.faces)
+            Fd = torch.einsum("tvk,tvi->tki", torch.tensor(x)[model.faces], B).numpy()
+            want = cfg.stretch * float((area.numpy() * ((Fd - D.strain_target(Fd, comp)) ** 2).sum((1, 2))).sum())
+            got = float(model(torch.tensor(x), rest))
+            assert got == pytest.approx(want, rel=1e-6, abs=1e-6)
+            if comp < 1.0 and scale == (0.8, 1.0):
+                assert got == pytest.approx(0.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("compression", [1.0, 0.7])
+def test_implicit_gradient_matches_finite_differences(compression):
     torch.set_default_dtype(torch.float32)
     gm = hanging_square(h=6.0, size=12, angle=-60.0)
-    cfg = D.DrapeConfig(resolution=6.0, max_frames=150)
+    cfg = D.DrapeConfig(resolution=6.0, max_frames=150, compression=compression)
     r = D.ClothSolver(gm, FAR, cfg).run()
     model = D.EnergyModel(gm, FAR, cfg, anchors=gm.attach, anchor_pos=r.x)
     X = torch.tensor(gm.rest2d, dtype=torch.float64, requires_grad=True)
