@@ -72,7 +72,8 @@ class DrapeConfig:
     bend: float = 3.0e4        # k_b, g cm^2 / s^2: gravity bending length (k_b / rho g)^(1/3) = 11.5 cm (real cloth 2-4 cm, but softer cloth crumples at the 2 cm triangle scale and folds through itself). Every 5th generated garment drapes 29/31/36/34 of 40 at k_b = 3e5/1e5/3e4/1e4 (at 3e5, 25 cm, short sleeves stood out from the arm like card and the arm root cut through them)
     seam: float = 5.0e5        # k_seam per constraint, g / s^2
     compression: float = 1.0   # smallest principal stretch the cloth takes for free (strain_target): 1 is as-rigid-as-possible (compression resisted
-                               # like stretch); below 1, triangles may shrink to it at no cost, as real cloth buckles below the 2 cm mesh instead of resisting
+                               # like stretch); below 1, triangles may shrink to it at no cost, as real cloth buckles below the 2 cm mesh instead of resisting.
+                               # At 0.7 the 99 sleeved generated garments drape 59/99 vs 72/99 (17 gained, 30 lost, p = 0.079; more self_intersection and slid_off)
     attach: float = 2.0e4      # attachment spring, g / s^2
     gravity: float = 981.0     # cm / s^2
     dt: float = 1 / 30         # s per frame (frames are what the static test, damping, close_speed and max_step count)
@@ -96,7 +97,7 @@ class DrapeConfig:
     reweld_every: int = 30     # frames: after the seams have closed, weld the pairs that came within weld_distance since (0: only once)
     prewrap: bool = True       # wrap the flat panels around the body first (sewnb.placement)
     armhole_bend: float = WrapConfig.armhole_bend  # cm (24): bend each wrapped sleeve's armhole onto the bodice's over this length of sleeve (WrapConfig.armhole_bend; 0: off). The 128 GCD garments starting with >= 30 sleeve-bodice crossings: 80/128 vs 64/128 without (27 gained, 11 lost, McNemar p = 0.014); all 357 GCD 286 vs 269 (29 gained, 12 lost, p = 0.012); the 99 sleeved generated garments 72/99 vs 77/99 (13 gained, 18 lost, p = 0.47, within the noise)
-    max_lift: float = WrapConfig.max_lift  # cm (10): the most the pre-wrap lifts the garment so that its bodice can be bent over the shoulders (WrapConfig.max_lift)
+    max_lift: float = WrapConfig.max_lift  # cm (10): the most the pre-wrap lifts the garment so that its bodice can be bent over the shoulders (WrapConfig.max_lift). At 3 the 99 sleeved generated garments drape 58/99 vs 72/99 (11 gained, 25 lost, p = 0.029)
     pants_apart: bool = True   # garments with pants go on the legs-apart pose of a parametric body (drape_body)
     max_frames: int = 1200     # GarmentCodeData allows 2,400 frames before it calls a drape not static; at 400, 34 of the 39 generated garments that failed only not_static (gen200) were still settling
     static_move: float = 0.03  # cm per 1/30 s (GarmentCodeData: per frame), scaled by dt
