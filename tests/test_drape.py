@@ -248,6 +248,28 @@ def test_a_garment_that_fell_off_the_body_fails_as_slid_off():
         assert dsr.summarize([row])["fail_slid_off"] == int(failed)
 
 
+def test_drape_config_passes_its_wrap_settings_to_the_prewrap(monkeypatch):
+    seen = {}
+
+    def fake_prewrap(gm, body, grid, wcfg):
+        seen["wrap"] = wcfg
+        return gm
+
+    class FakeSolver:
+        def __init__(self, gm, grid, cfg):
+            pass
+
+        def run(self, progress=False):
+            return "ran"
+
+    monkeypatch.setattr(D, "prewrap", fake_prewrap)
+    monkeypatch.setattr(D, "ClothSolver", FakeSolver)
+    gm = hanging_square()
+    assert D.place_and_drape(gm, None, FAR, D.DrapeConfig(max_lift=3.0, armhole_bend=5.0)) == (gm, "ran")
+    assert seen["wrap"].max_lift == 3.0 and seen["wrap"].armhole_bend == 5.0
+    assert D.DrapeConfig().max_lift == D.WrapConfig().max_lift
+
+
 def test_strain_target_clamps_the_principal_stretches():
     """``compression = 1`` is the polar rotation; below 1 the target keeps F's singular vectors
     with its stretches clamped to [compression, 1] (SVD as the reference)."""
