@@ -191,8 +191,9 @@ def _principal_stretches(C):
     lib = torch if isinstance(C, torch.Tensor) else np
     a, b, d = C[..., 0, 0], C[..., 0, 1], C[..., 1, 1]
     half_tr, disc = 0.5 * (a + d), lib.sqrt(0.25 * (a - d) ** 2 + b ** 2 + 1e-18)
-    l1, l2 = half_tr + disc, lib.clip(half_tr - disc, 0.0, None) if lib is np else (half_tr - disc).clamp_min(0.0)
-    return lib.sqrt(l1), lib.sqrt(l2), 0.5 * lib.arctan2(2 * b, a - d)
+    l2 = half_tr - disc
+    l2 = l2.clamp_min(0.0) if lib is torch else np.maximum(l2, 0.0)
+    return lib.sqrt(half_tr + disc), lib.sqrt(l2), 0.5 * lib.arctan2(2 * b, a - d)
 
 
 def strain_target(F: np.ndarray, compression: float = 1.0) -> np.ndarray:
@@ -200,8 +201,9 @@ def strain_target(F: np.ndarray, compression: float = 1.0) -> np.ndarray:
     ``[compression, 1]``: ``U clamp(S, compression, 1) V^T``. At ``compression = 1`` it is the
     polar rotation (:func:`polar_rotation`, as-rigid-as-possible); below 1 a triangle may shrink
     along a direction down to that stretch at no cost while stretching is resisted as before: a
-    tension-field cloth, which buckles into folds finer than the mesh rather than pushing back
-    (a sleeve's underarm, gathered into the armpit, otherwise held the sleeve out like card)."""
+    tension-field cloth, which buckles into folds finer than the mesh rather than pushing back.
+    (Tried so that a sleeve's underarm could gather into the armpit; it drapes fewer garments, see
+    ``DrapeConfig.compression``.)"""
     if compression >= 1.0:
         return polar_rotation(F)
     C = np.einsum("tki,tkj->tij", F, F)
@@ -785,10 +787,9 @@ class EnergyModel:
         B, area, cot = rest_terms(rest2d, self.faces)
         Fd = torch.einsum("tvk,tvi->tki", x[self.faces], B)
         C = Fd.transpose(1, 2) @ Fd
-        det = (C[:, 0, 0] * C[:, 1, 1] - C[:, 0, 1] ** 2).clamp_min(1e-20)
-        sd = det.sqrt()
-        s = (C[:, 0, 0] + C[:, 1, 1] + 2 * sd).sqrt()
         if c.compression >= 1.0:  # ||F - R||^2 = tr(C) - 2 tr(sqrt C) + 2, tr(sqrt C) = s
+            sd = (C[:, 0, 0] * C[:, 1, 1] - C[:, 0, 1] ** 2).clamp_min(1e-20).sqrt()
+            s = (C[:, 0, 0] + C[:, 1, 1] + 2 * sd).sqrt()
             e_s = c.stretch * (area * (C[:, 0, 0] + C[:, 1, 1] - 2 * s + 2)).sum()
         else:  # ||F - strain_target(F)||^2: only stretches above 1 or below `compression` cost
             s1, s2, _ = _principal_stretches(C)
