@@ -204,22 +204,19 @@ def strain_target(F: np.ndarray, compression: float = 1.0) -> np.ndarray:
     tension-field cloth, which buckles into folds finer than the mesh rather than pushing back.
     (Tried so that a sleeve's underarm could gather into the armpit; it drapes fewer garments, see
     ``DrapeConfig.compression``.)"""
+    R = polar_rotation(F)  # U V^T
     if compression >= 1.0:
-        return polar_rotation(F)
-    C = np.einsum("tki,tkj->tij", F, F)
-    s1, s2, th = _principal_stretches(C)
-    g1 = np.clip(s1, compression, 1.0) / np.maximum(s1, 1e-12)
-    g2 = np.clip(s2, compression, 1.0) / np.maximum(s2, 1e-12)
+        return R
+    s1, s2, th = _principal_stretches(np.einsum("tki,tkj->tij", F, F))
+    g1, g2 = np.clip(s1, compression, 1.0), np.clip(s2, compression, 1.0)
+    # R V diag(g) V^T = U diag(g) V^T: no division by S, so a collapsed triangle (S_2 = 0) gets the
+    # target the energy measures against, stretch `compression` across it
     c, sn = np.cos(th), np.sin(th)
-    M = np.empty(C.shape)  # V diag(g) V^T
+    M = np.empty(F.shape[:1] + (2, 2))
     M[:, 0, 0] = g1 * c * c + g2 * sn * sn
     M[:, 1, 1] = g1 * sn * sn + g2 * c * c
     M[:, 0, 1] = M[:, 1, 0] = (g1 - g2) * c * sn
-    T = F @ M
-    flat = s2 < 1e-6  # a collapsed triangle: no direction to keep, rotate it back
-    if flat.any():
-        T[flat] = polar_rotation(F[flat])
-    return T
+    return R @ M
 
 
 def contact_offsets(gm, cfg: "DrapeConfig") -> np.ndarray:
