@@ -74,6 +74,7 @@ class DrapeConfig:
     compression: float = 1.0   # smallest principal stretch the cloth takes for free (strain_target): 1 is as-rigid-as-possible (compression resisted
                                # like stretch); below 1, triangles may shrink to it at no cost, as real cloth buckles below the 2 cm mesh instead of resisting.
                                # At 0.7 the 99 sleeved generated garments drape 59/99 vs 72/99 (17 gained, 30 lost, p = 0.079; more self_intersection and slid_off), at 0.85 64/99 (p = 0.24)
+    max_stretch: float = 0.0   # strain limiting (ClothSolver.limit_strain): after each global solve, triangles stretched beyond this (largest principal stretch) are scaled back to it; 0: off
     attach: float = 2.0e4      # attachment spring, g / s^2
     gravity: float = 981.0     # cm / s^2
     dt: float = 1 / 30         # s per frame (frames are what the static test, damping, close_speed and max_step count)
@@ -196,6 +197,21 @@ def _principal_stretches(C):
     return lib.sqrt(half_tr + disc), lib.sqrt(l2), 0.5 * lib.arctan2(2 * b, a - d)
 
 
+def clamp_stretches(F: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """``U clamp(S, lo, hi) V^T`` for each F (T, 3, 2) = U S V^T, formed as the polar rotation
+    ``U V^T`` times ``V diag(clamp(S)) V^T``: no division by S, so a collapsed triangle (S_2 = 0)
+    gets stretch ``lo`` across it."""
+    R = polar_rotation(F)  # U V^T
+    s1, s2, th = _principal_stretches(np.einsum("tki,tkj->tij", F, F))
+    g1, g2 = np.clip(s1, lo, hi), np.clip(s2, lo, hi)
+    c, sn = np.cos(th), np.sin(th)
+    M = np.empty(F.shape[:1] + (2, 2))
+    M[:, 0, 0] = g1 * c * c + g2 * sn * sn
+    M[:, 1, 1] = g1 * sn * sn + g2 * c * c
+    M[:, 0, 1] = M[:, 1, 0] = (g1 - g2) * c * sn
+    return R @ M
+
+
 def strain_target(F: np.ndarray, compression: float = 1.0) -> np.ndarray:
     """The projection of each F (T, 3, 2) onto the deformations whose principal stretches lie in
     ``[compression, 1]``: ``U clamp(S, compression, 1) V^T``. At ``compression = 1`` it is the
@@ -204,19 +220,7 @@ def strain_target(F: np.ndarray, compression: float = 1.0) -> np.ndarray:
     tension-field cloth, which buckles into folds finer than the mesh rather than pushing back.
     (Tried so that a sleeve's underarm could gather into the armpit; it drapes fewer garments, see
     ``DrapeConfig.compression``.)"""
-    R = polar_rotation(F)  # U V^T
-    if compression >= 1.0:
-        return R
-    s1, s2, th = _principal_stretches(np.einsum("tki,tkj->tij", F, F))
-    g1, g2 = np.clip(s1, compression, 1.0), np.clip(s2, compression, 1.0)
-    # R V diag(g) V^T = U diag(g) V^T: no division by S, so a collapsed triangle (S_2 = 0) gets the
-    # target the energy measures against, stretch `compression` across it
-    c, sn = np.cos(th), np.sin(th)
-    M = np.empty(F.shape[:1] + (2, 2))
-    M[:, 0, 0] = g1 * c * c + g2 * sn * sn
-    M[:, 1, 1] = g1 * sn * sn + g2 * c * c
-    M[:, 0, 1] = M[:, 1, 0] = (g1 - g2) * c * sn
-    return R @ M
+    return polar_rotation(F) if compression >= 1.0 else clamp_stretches(F, compression, 1.0)
 
 
 def contact_offsets(gm, cfg: "DrapeConfig") -> np.ndarray:
@@ -297,6 +301,8 @@ class ClothSolver:
         if (F[:, 0] == F[:, 1]).any() or (F[:, 1] == F[:, 2]).any() or (F[:, 0] == F[:, 2]).any():
             raise SewnbError("welding collapsed a triangle (seam pairs inside one triangle)")
         self.B, self.area = B, area
+        rest_tri = gm.rest2d[gm.faces]
+        self._rest_centred = rest_tri - rest_tri.mean(1, keepdims=True)  # (T,3,2), for limit_strain
         self.mass = c.density * vertex_areas(torch.as_tensor(area), torch.as_tensor(F), V).numpy()
         # stretching: sum_t k_s A_t S_t^T B_t B_t^T S_t
         Kt = c.stretch * area[:, None, None] * np.einsum("tai,tbi->tab", B, B)
@@ -373,6 +379,29 @@ class ClothSolver:
         R = strain_target(Fd, self.cfg.compression)  # (T,3,2)
         contrib = self._wB[:, :, None, 0] * R[:, None, :, 0] + self._wB[:, :, None, 1] * R[:, None, :, 1]  # (T,3v,3k)
         return self._scatter @ contrib.reshape(-1, 3)
+
+    def limit_strain(self, x):
+        """Strain limiting (Provot 1995), a projection after the global solve: each triangle whose
+        largest principal stretch exceeds ``max_stretch`` is moved onto ``U min(S, max_stretch) V^T``
+        about its centroid (:func:`clamp_stretches`); a vertex of several such triangles takes the
+        mean of their positions. The stretch energy alone lets cloth near the armpits stretch 3-5x
+        (edges of 2 cm reach 10 cm, and cut through the arm between their ends)."""
+        B = self.B
+        Fd = np.einsum("tka,tkb->tab", x[self.F], B)  # (T,3,2) = sum_k x_k B_k^T
+        s1, _, _ = _principal_stretches(np.einsum("tki,tkj->tij", Fd, Fd))
+        over = np.flatnonzero(s1 > self.cfg.max_stretch)
+        if not len(over):
+            return x
+        Ft = clamp_stretches(Fd[over], 0.0, self.cfg.max_stretch)
+        f = self.F[over]
+        target = x[f].mean(1, keepdims=True) + np.einsum("tab,tkb->tka", Ft, self._rest_centred[over])
+        acc = np.zeros_like(x)
+        np.add.at(acc, f.reshape(-1), target.reshape(-1, 3))
+        cnt = np.bincount(f.reshape(-1), minlength=len(x))
+        out = x.copy()
+        moved = cnt > 0
+        out[moved] = acc[moved] / cnt[moved, None]
+        return out
 
     def _collide(self, x, x_start, d_start=None, friction=None, rows=None, load=None):
         """Collision response: displacement capped at ``max_step`` per frame (``max_step /
@@ -635,6 +664,8 @@ class ClothSolver:
                     att[:, 1] = y_att
                     rhs = rhs_fixed + S._rhs_stretch(xn) + S._rhs_bend(xn) + S.att[:, None] * att
                     xn = solve(rhs + r) if forces else solve(rhs)
+                    if c.max_stretch > 0:
+                        xn = S.limit_strain(xn)
                     if c.self_distance > 0:
                         xn = S.self_repel(xn, x)
                     keep = xn[free]

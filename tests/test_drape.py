@@ -530,6 +530,27 @@ def test_edge_contact_lifts_cloth_edges_off_a_limb_thinner_than_the_mesh():
     assert np.abs(y_on[far] - x[far]).max() == 0.0  # edges away from the rod are untouched
 
 
+def test_strain_limiting_pulls_an_overstretched_corner_back():
+    """A corner vertex dragged 6 cm out stretches its triangles 3x; repeated limit_strain passes
+    bring every triangle back near ``max_stretch``, and cloth far from it is not touched. Off
+    (the default), the drape does not call it."""
+    gm = pm.garment_mesh(Pattern("s", {"sheet": rect("sheet", 20, 20)}, []), 2.0)
+    S = D.ClothSolver(gm, FAR, D.DrapeConfig(max_stretch=1.2))
+    x = gm.x0.copy()
+    k = int(np.argmin(np.linalg.norm(gm.rest2d, axis=1)))  # the corner at the origin
+    x[k] -= np.array([6.0, 6.0, 0.0]) / np.sqrt(2.0)
+    assert edge_strain(gm, x).max() > 3.0
+    y = x
+    for _ in range(40):
+        y = S.limit_strain(y)
+    assert edge_strain(gm, y).max() < 1.3
+    far = np.linalg.norm(gm.rest2d, axis=1) > 12.0
+    assert np.abs(y[far] - x[far]).max() == 0.0
+    rigid = gm.x0 + 3.0
+    assert np.array_equal(S.limit_strain(rigid), rigid)  # nothing stretched: unchanged
+    assert D.DrapeConfig().max_stretch == 0.0
+
+
 def strip_over_bar(front, back, width=16.0, r=3.0, h=2.0):
     """A strip hung over a horizontal bar of radius ``r`` (axis x, at y = 110, z = 0): ``front``
     cm of it hang at +z, ``back`` at -z (lengths include half the turn over the bar each)."""
