@@ -170,6 +170,14 @@ def check(gm, result, sdf_grid, th: Thresholds | None = None, body=None) -> dict
     return row
 
 
+def sample_name(path) -> str:
+    """A sample's name: its folder's for ``<name>/<name>_specification.json``, else the file's stem."""
+    from pathlib import Path
+
+    path = Path(path)
+    return path.parent.name if path.name.endswith("_specification.json") else path.stem
+
+
 def drape_file(path, body=None, cfg=None, out_dir=None, grid_spacing: float = 1.0) -> dict:
     """Load, triangulate, drape and check one GarmentCode spec; never raises for bad input
     (a build failure is a failed sample). Writes the welded mesh to ``out_dir`` if given."""
@@ -182,7 +190,7 @@ def drape_file(path, body=None, cfg=None, out_dir=None, grid_spacing: float = 1.
 
     cfg = cfg or DrapeConfig()
     path = Path(path)
-    name = path.parent.name if path.name.endswith("_specification.json") else path.stem
+    name = sample_name(path)
     row = {"name": name}
     t0 = time.time()
     try:

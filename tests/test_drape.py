@@ -342,7 +342,8 @@ def test_drape_file_on_a_real_garment(tmp_path):
     assert row["vertices"] > 100
 
 
-def test_drape_command_reports_dsr(tmp_path):
+def _drape_a_skirt_folder(tmp_path):
+    """``drape`` on a folder holding one two-panel skirt: (tmp_path, report path, report)."""
     from sewnb.cli import main
     from sewnb.pattern import save_pattern
 
@@ -360,6 +361,29 @@ def test_drape_command_reports_dsr(tmp_path):
     rep = json.loads(out.read_text())
     assert rep["samples/value"] == 1 and 0.0 <= rep["dsr/value"] <= 1.0
     assert (tmp_path / "out" / "skirt" / "skirt_sim.ply").exists()
+    assert (tmp_path / "out" / "skirt" / "skirt_drape.json").exists()
+    return tmp_path, out, rep
+
+
+def test_drape_command_reports_dsr(tmp_path):
+    _drape_a_skirt_folder(tmp_path)
+
+
+def test_drape_command_resumes_from_the_rows_it_left(tmp_path, monkeypatch):
+    """A second run with the same configuration reuses the saved rows (nothing is draped again)
+    and reports the same numbers; a different configuration, or --no-resume, drapes again."""
+    from sewnb.cli import main
+
+    tmp_path, out, rep = _drape_a_skirt_folder(tmp_path)
+    calls = []
+    real = dsr.drape_file
+    monkeypatch.setattr(dsr, "drape_file", lambda *a, **k: calls.append(a) or real(*a, **k))
+    args = ["drape", "--data", str(tmp_path / "data"), "--resolution", "4", "--max-frames", "200",
+            "--out", str(tmp_path / "out"), "--json", str(out), "--quiet"]
+    assert main(args) == 0 and not calls
+    assert json.loads(out.read_text()) == rep
+    assert main(args + ["--no-resume"]) == 0 and len(calls) == 1
+    assert main([*args[:6], "150", *args[7:]]) == 0 and len(calls) == 2  # --max-frames 150: another run
 
 
 def test_self_repulsion_separates_layers_and_spares_mesh_neighbours():

@@ -1,5 +1,11 @@
 """``python -m sewnb drape --data DIR``: drape every pattern of a GCD-layout folder in parallel,
-write the draped meshes and the draping-success report (per failure kind)."""
+write the draped meshes and the draping-success report (per failure kind).
+
+With ``--out``, each finished sample's report row is also written (atomically) next to its mesh,
+as ``<name>/<name>_drape.json`` with the full drape configuration and body it was draped with; a
+later run with the same configuration, body and ``--out`` reuses those rows instead of draping
+again (``--no-resume``: drape everything), so a killed run of hundreds of garments goes on where
+it stopped, and two processes can share a folder's samples."""
 from __future__ import annotations
 
 
@@ -23,6 +29,8 @@ def register(sub):
                    help="override a DrapeConfig field (repeatable), e.g. --set dt=0.01 --set friction=0.3")
     p.add_argument("--body", default=None, help="mean_all (default), a measurements YAML or an OBJ body")
     p.add_argument("--quiet", action="store_true", help="print only the summary")
+    p.add_argument("--no-resume", action="store_true",
+                   help="with --out: drape every sample again, ignoring the rows earlier runs left there")
     add_json_option(p)
     p.set_defaults(func=run)
 
@@ -55,7 +63,47 @@ def _work(job):
     from ..dsr import drape_file
 
     path, body_spec, cfg_kw, out = job
-    return drape_file(path, load_body(body_spec), DrapeConfig(**cfg_kw), out)
+    row = drape_file(path, load_body(body_spec), DrapeConfig(**cfg_kw), out)
+    if out is not None:
+        from ..io_utils import atomic_write_json
+
+        import json
+
+        # numpy scalars as plain numbers; the row as it will be read back
+        row = json.loads(json.dumps(row, default=lambda o: o.item() if hasattr(o, "item") else str(o)))
+        atomic_write_json(_row_path(out, row["name"]), {"run": _run_key(body_spec, cfg_kw), "row": row})
+    return row
+
+
+def _row_path(out, name: str):
+    from pathlib import Path
+
+    return Path(out) / name / f"{name}_drape.json"
+
+
+def _run_key(body_spec, cfg_kw) -> dict:
+    """What a saved row was draped with: every DrapeConfig field and the body argument."""
+    from dataclasses import asdict
+
+    from ..drape import DrapeConfig
+
+    return {"body": body_spec or "mean_all", "config": asdict(DrapeConfig(**cfg_kw))}
+
+
+def saved_row(out, spec, body_spec, cfg_kw) -> dict | None:
+    """The row an earlier run with the same configuration and body wrote for ``spec``, if any."""
+    import json
+
+    from ..dsr import sample_name
+
+    f = _row_path(out, sample_name(spec))
+    try:
+        saved = json.loads(f.read_text())
+    except (OSError, ValueError):
+        return None
+    # compared through JSON, as it was stored (tuples become lists)
+    same = isinstance(saved, dict) and saved.get("run") == json.loads(json.dumps(_run_key(body_spec, cfg_kw)))
+    return saved.get("row") if same else None
 
 
 def run(args) -> int:
@@ -96,12 +144,19 @@ def run(args) -> int:
     if args.weld_distance is not None:
         cfg_kw["weld_distance"] = args.weld_distance
     drape_body(["pant"], body, DrapeConfig(**cfg_kw)).grid(1.0)  # the body a garment with pants gets
-    jobs = [(str(s), args.body, cfg_kw, args.out) for s in specs]
+    done = {}
+    if args.out is not None and not args.no_resume:
+        done = {i: r for i, s in enumerate(specs) if (r := saved_row(args.out, s, args.body, cfg_kw)) is not None}
+        if done:
+            print(f"resuming: {len(done)} of {len(specs)} samples were draped with this configuration in {args.out}")
+    jobs = [(str(s), args.body, cfg_kw, args.out) for i, s in enumerate(specs) if i not in done]
     if args.workers > 1:
         with mp.get_context("spawn").Pool(args.workers) as pool:
-            rows = list(tqdm(pool.imap(_work, jobs), total=len(jobs), desc="drape"))
+            new = list(tqdm(pool.imap(_work, jobs), total=len(jobs), desc="drape"))
     else:
-        rows = [_work(j) for j in tqdm(jobs, desc="drape")]
+        new = [_work(j) for j in tqdm(jobs, desc="drape")]
+    it = iter(new)
+    rows = [done[i] if i in done else next(it) for i in range(len(specs))]
     table = [{"name": r["name"], "panels": r.get("panels", -1), "vertices": r.get("vertices", 0),
               "frames": r.get("frames", 0), "seconds": r.get("seconds", 0.0),
               "body_edges": r.get("body_edges", -1), "self_edges": r.get("self_edges", -1),
