@@ -55,14 +55,15 @@ class Thresholds:
         return self.self_edges_1cm / self.resolution
 
 
-def crossing_edges(v: np.ndarray, faces: np.ndarray, sdf_grid, tol: float = 0.1) -> np.ndarray:
-    """(C, 2) cloth edges that cross the body surface: of the edge's ends, quarter points and
-    midpoint, some are inside the body (SDF < -tol) and some are not (GarmentCodeData casts the
-    edge as a ray)."""
+def crossing_edges(v: np.ndarray, faces: np.ndarray, sdf_grid, tol: float = 0.1, points: int = 5) -> np.ndarray:
+    """(C, 2) cloth edges that cross the body surface: of ``points`` evenly spaced points of the
+    edge (5: its ends, quarter points and midpoint), some are inside the body (SDF < -tol) and
+    some are not (GarmentCodeData casts the edge as a ray). ``benchmarks/recount_crossings.py``
+    recounts saved drapes with more points, for edges stretched far beyond the mesh size."""
     e = mesh_edges(faces)
     a, b = v[e[:, 0]], v[e[:, 1]]
     inside = np.stack([sdf_grid.query(a + t * (b - a), with_grad=False) < -tol
-                       for t in (0.0, 0.25, 0.5, 0.75, 1.0)], 1)
+                       for t in np.linspace(0.0, 1.0, points)], 1)
     return e[inside.any(1) & ~inside.all(1)]
 
 

@@ -212,6 +212,19 @@ def test_crossing_counts_scale_with_one_over_the_resolution():
     assert dsr.Thresholds(2.0).body_edges == 17.5 and dsr.Thresholds(1.0).self_edges == 300
 
 
+def test_more_points_per_edge_see_a_stretched_edge_clip_a_thin_rod():
+    """A 10 cm edge whose quarter points miss a 0.6 cm rod (it lies between t = 0.5 and 0.75) is
+    not counted at 5 points, and is at 41 (crossing_edges(points=...), recount_crossings.py)."""
+    lo, h = np.array([-10.0, -10.0, -10.0]), 0.1
+    ax = [lo[i] + h * np.arange(201) for i in range(3)]
+    P = np.stack(np.meshgrid(*ax, indexing="ij"), -1)
+    rod = B.SDFGrid(np.hypot(P[..., 0] - 1.25, P[..., 1]) - 0.6, lo, h)  # axis along z, at x = 1.25
+    v = np.array([[-5.0, 0.0, 0.0], [5.0, 0.0, 0.0], [0.0, 5.0, 0.0]])
+    f = np.array([[0, 1, 2]])
+    assert len(dsr.crossing_edges(v, f, rod, 0.1)) == 0
+    assert [sorted(e) for e in dsr.crossing_edges(v, f, rod, 0.1, points=41)] == [[0, 1]]
+
+
 def test_body_regions_name_where_the_cloth_crosses_the_body():
     """Points by the mean_all arm joints: under the shoulder joint is the armpit, over it the
     shoulder, along the arm (either side) the arm, below the crotch the legs, else the torso;
