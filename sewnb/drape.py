@@ -74,7 +74,8 @@ class DrapeConfig:
     compression: float = 1.0   # smallest principal stretch the cloth takes for free (strain_target): 1 is as-rigid-as-possible (compression resisted
                                # like stretch); below 1, triangles may shrink to it at no cost, as real cloth buckles below the 2 cm mesh instead of resisting.
                                # At 0.7 the 99 sleeved generated garments drape 59/99 vs 72/99 (17 gained, 30 lost, p = 0.079; more self_intersection and slid_off), at 0.85 64/99 (p = 0.24)
-    max_stretch: float = 0.0   # strain limiting (ClothSolver.limit_strain): after each global solve, triangles stretched beyond this (largest principal stretch) are scaled back to it; 0: off
+    max_stretch: float = 0.0   # strain limiting (ClothSolver.limit_strain): after each global solve, triangles stretched beyond this (largest principal stretch) are scaled back to it; 0: off.
+                               # At 1.3 the 99 sleeved generated garments drape 75/99 vs 71/99 (16 gained, 12 lost, p = 0.57): fewer over the crossing threshold, more seams open
     attach: float = 2.0e4      # attachment spring, g / s^2
     gravity: float = 981.0     # cm / s^2
     dt: float = 1 / 30         # s per frame (frames are what the static test, damping, close_speed and max_step count)
