@@ -3,7 +3,7 @@ write the draped meshes and the draping-success report (per failure kind).
 
 With ``--out``, each finished sample's report row is also written (atomically) next to its mesh,
 as ``<name>/<name>_drape.json`` with the full drape configuration and body it was draped with; a
-later run with the same configuration, body and ``--out`` reuses those rows instead of draping
+later run with the same configuration, body, drape code and ``--out`` reuses those rows instead of draping
 again (``--no-resume``: drape everything), so a killed run of hundreds of garments goes on where
 it stopped, and two processes can share a folder's samples."""
 from __future__ import annotations
@@ -81,13 +81,21 @@ def _row_path(out, name: str):
     return Path(out) / name / f"{name}_drape.json"
 
 
+_CODE = ("body.py", "drape.py", "dsr.py", "panel_mesh.py", "placement.py")  # what a drape's outcome depends on
+
+
 def _run_key(body_spec, cfg_kw) -> dict:
-    """What a saved row was draped with: every DrapeConfig field and the body argument."""
+    """What a saved row was draped with: every DrapeConfig field, the body argument, and a sha256 of
+    the drape code's sources (a row from other code is not reused)."""
+    import hashlib
     from dataclasses import asdict
+    from pathlib import Path
 
     from ..drape import DrapeConfig
 
-    return {"body": body_spec or "mean_all", "config": asdict(DrapeConfig(**cfg_kw))}
+    root = Path(__file__).resolve().parent.parent
+    code = hashlib.sha256(b"".join((root / f).read_bytes() for f in _CODE)).hexdigest()
+    return {"body": body_spec or "mean_all", "config": asdict(DrapeConfig(**cfg_kw)), "code": code}
 
 
 def saved_row(out, spec, body_spec, cfg_kw) -> dict | None:
