@@ -387,8 +387,7 @@ class ClothSolver:
         about its centroid (:func:`clamp_stretches`); a vertex of several such triangles takes the
         mean of their positions. The stretch energy alone lets cloth near the armpits stretch 3-5x
         (edges of 2 cm reach 10 cm, and cut through the arm between their ends)."""
-        B = self.B
-        Fd = np.einsum("tka,tkb->tab", x[self.F], B)  # (T,3,2) = sum_k x_k B_k^T
+        Fd = np.einsum("tka,tkb->tab", x[self.F], self.B)  # (T,3,2) = sum_k x_k B_k^T
         s1, _, _ = _principal_stretches(np.einsum("tki,tkj->tij", Fd, Fd))
         over = np.flatnonzero(s1 > self.cfg.max_stretch)
         if not len(over):

@@ -62,16 +62,16 @@ def _work(job):
     from ..drape import DrapeConfig
     from ..dsr import drape_file
 
-    path, body_spec, cfg_kw, out = job
+    path, body_spec, cfg_kw, out, run_key = job
     row = drape_file(path, load_body(body_spec), DrapeConfig(**cfg_kw), out)
     if out is not None:
-        from ..io_utils import atomic_write_json
-
         import json
+
+        from ..io_utils import atomic_write_json
 
         # numpy scalars as plain numbers; the row as it will be read back
         row = json.loads(json.dumps(row, default=lambda o: o.item() if hasattr(o, "item") else str(o)))
-        atomic_write_json(_row_path(out, row["name"]), {"run": _run_key(body_spec, cfg_kw), "row": row})
+        atomic_write_json(_row_path(out, row["name"]), {"run": run_key, "row": row})
     return row
 
 
@@ -86,8 +86,10 @@ _CODE = ("body.py", "drape.py", "dsr.py", "panel_mesh.py", "placement.py")  # wh
 
 def _run_key(body_spec, cfg_kw) -> dict:
     """What a saved row was draped with: every DrapeConfig field, the body argument, and a sha256 of
-    the drape code's sources (a row from other code is not reused)."""
+    the drape code's sources (a row from other code is not reused); as JSON reads it back (tuples
+    become lists), so it compares equal to a stored one."""
     import hashlib
+    import json
     from dataclasses import asdict
     from pathlib import Path
 
@@ -95,11 +97,11 @@ def _run_key(body_spec, cfg_kw) -> dict:
 
     root = Path(__file__).resolve().parent.parent
     code = hashlib.sha256(b"".join((root / f).read_bytes() for f in _CODE)).hexdigest()
-    return {"body": body_spec or "mean_all", "config": asdict(DrapeConfig(**cfg_kw)), "code": code}
+    return json.loads(json.dumps({"body": body_spec or "mean_all", "config": asdict(DrapeConfig(**cfg_kw)), "code": code}))
 
 
-def saved_row(out, spec, body_spec, cfg_kw) -> dict | None:
-    """The row an earlier run with the same configuration and body wrote for ``spec``, if any."""
+def saved_row(out, spec, run_key: dict) -> dict | None:
+    """The row an earlier run with the same ``run_key`` (:func:`_run_key`) wrote for ``spec``, if any."""
     import json
 
     from ..dsr import sample_name
@@ -109,9 +111,7 @@ def saved_row(out, spec, body_spec, cfg_kw) -> dict | None:
         saved = json.loads(f.read_text())
     except (OSError, ValueError):
         return None
-    # compared through JSON, as it was stored (tuples become lists)
-    same = isinstance(saved, dict) and saved.get("run") == json.loads(json.dumps(_run_key(body_spec, cfg_kw)))
-    return saved.get("row") if same else None
+    return saved.get("row") if isinstance(saved, dict) and saved.get("run") == run_key else None
 
 
 def run(args) -> int:
@@ -152,12 +152,13 @@ def run(args) -> int:
     if args.weld_distance is not None:
         cfg_kw["weld_distance"] = args.weld_distance
     drape_body(["pant"], body, DrapeConfig(**cfg_kw)).grid(1.0)  # the body a garment with pants gets
+    run_key = _run_key(args.body, cfg_kw)  # once: it reads the drape code's sources
     done = {}
     if args.out is not None and not args.no_resume:
-        done = {i: r for i, s in enumerate(specs) if (r := saved_row(args.out, s, args.body, cfg_kw)) is not None}
+        done = {i: r for i, s in enumerate(specs) if (r := saved_row(args.out, s, run_key)) is not None}
         if done:
             print(f"resuming: {len(done)} of {len(specs)} samples were draped with this configuration in {args.out}")
-    jobs = [(str(s), args.body, cfg_kw, args.out) for i, s in enumerate(specs) if i not in done]
+    jobs = [(str(s), args.body, cfg_kw, args.out, run_key) for i, s in enumerate(specs) if i not in done]
     if args.workers > 1:
         with mp.get_context("spawn").Pool(args.workers) as pool:
             new = list(tqdm(pool.imap(_work, jobs), total=len(jobs), desc="drape"))
