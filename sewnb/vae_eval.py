@@ -229,4 +229,4 @@ def panel_dataset(items, config: dict, seed: int = 0):
     """Deterministic (validation-style) dataset of panel items with a checkpoint's sampling config."""
     from .vae_train import PanelFieldDataset
 
-    return PanelFieldDataset(items, config["sampling"], config["loss"]["udf_trunc"], seed=seed, fixed=True)
+    return PanelFieldDataset.from_config(items, config, seed=seed, fixed=True)

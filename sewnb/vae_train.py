@@ -60,7 +60,7 @@ _TUTORIAL = {
 # keys a preset may leave out (the shipped checkpoint's config predates them), per section, with the
 # value used then; compare_vae_configs.py may override them. loss.freq_anneal: the fraction of the
 # steps over which the decoder's Fourier octaves open one by one (coarse to fine; 0: all from the start)
-OPTIONAL = {"sampling": {"per_edge": 0.0}, "loss": {"freq_anneal": 0.0}}
+OPTIONAL = {"sampling": {"per_edge": 0.0}, "loss": {"freq_anneal": 0.0}, "model": {"enc_udf": False}}
 _PAPER = {  # the paper gives no sizes; these follow DeepSDF/ISP-scale decoders and a full PT encoder
     "model": VAEConfig(z_dim=64, enc_channels=(64, 128, 256, 512), enc_k=16, enc_stride=4, enc_blocks=2,
                        dec_hidden=512, dec_layers=8, n_freq=8, act="softplus").to_dict(),
@@ -115,6 +115,9 @@ class PanelFieldDataset(torch.utils.data.Dataset):
     tensors ``boundary (Nb,2)``, ``query (Nq,2)``, ``sdf (Nq,)``, ``udf (Nq,)`` (truncated),
     plus ``index``.
 
+    ``encoder_udf`` (the model's ``enc_udf``): ``boundary`` is (Nb, 3), each point with its
+    truncated d_p.
+
     ``sampling["pool"]`` (optional, P > 0): epoch ``e`` reuses the samples of epoch ``e mod P``,
     kept in memory after their first use. The exact SDF of the queries (k-d tree + sign test)
     is ~25 % of a CPU training step; with a pool only the first P epochs pay it. Every panel
@@ -123,10 +126,11 @@ class PanelFieldDataset(torch.utils.data.Dataset):
     """
 
     def __init__(self, items, sampling: dict, udf_trunc: float | None = None, seed: int = 0,
-                 fixed: bool = False, progress: bool = False):
+                 fixed: bool = False, progress: bool = False, encoder_udf: bool = False):
         from tqdm.auto import tqdm
 
         self.sampling, self.udf_trunc, self.seed, self.fixed = dict(sampling), udf_trunc, seed, fixed
+        self.encoder_udf = bool(encoder_udf)
         self.mix = query_mix(sampling)
         self.epoch = 0
         self.pool = int(self.sampling.get("pool", 0) or 0)
@@ -141,8 +145,23 @@ class PanelFieldDataset(torch.utils.data.Dataset):
             self.endpoints.append(np.asarray(ends, float))
             self.panels.append(panel)
 
+    @classmethod
+    def from_config(cls, items, config: dict, seed: int = 0, fixed: bool = False, progress: bool = False):
+        """The dataset a training config (preset dict) describes: its sampling, truncation, encoder input."""
+        return cls(items, config["sampling"], config["loss"]["udf_trunc"], seed=seed, fixed=fixed, progress=progress,
+                   encoder_udf=config["model"].get("enc_udf", OPTIONAL["model"]["enc_udf"]))
+
     def __len__(self) -> int:
         return len(self.outlines)
+
+    def encoder_points(self, i: int, n: int, rng) -> np.ndarray:
+        """The encoder's input for panel ``i``: n boundary points (n, 2), with d_p as a third column
+        if ``encoder_udf``."""
+        o, ends = self.outlines[i], self.endpoints[i]
+        pts = fields.boundary_points(o.loop, n, rng, ends, self.per_edge)
+        if self.encoder_udf:
+            pts = np.column_stack([pts, fields.udf(pts, ends, self.udf_trunc)])
+        return pts
 
     def set_epoch(self, epoch: int) -> None:
         self.epoch = int(epoch)
@@ -159,7 +178,7 @@ class PanelFieldDataset(torch.utils.data.Dataset):
     def _draw(self, i: int, epoch: int) -> dict:
         rng = np.random.default_rng([self.seed, epoch, i])
         o, ends, s = self.outlines[i], self.endpoints[i], self.sampling
-        boundary = fields.boundary_points(o.loop, s["n_boundary"], rng, ends, self.per_edge)
+        boundary = self.encoder_points(i, s["n_boundary"], rng)
         # float32 (what the model sees) from the start, so the targets are exact for the stored queries
         q = fields.sample_queries(o.loop, ends, s["n_query"], self.mix, rng).astype(np.float32)
         qd = q.astype(np.float64)
@@ -172,10 +191,9 @@ class PanelFieldDataset(torch.utils.data.Dataset):
         return out
 
     def boundary_batch(self, idx, n: int | None = None, epoch: int = 0) -> torch.Tensor:
-        """Encoder inputs (B, Nb, 2) of panels ``idx`` (deterministic: epoch 0 unless given)."""
+        """Encoder inputs (B, Nb, 2 or 3) of panels ``idx`` (deterministic: epoch 0 unless given)."""
         n = n or self.sampling["n_boundary"]
-        pts = [fields.boundary_points(self.outlines[i].loop, n, np.random.default_rng([self.seed, epoch, int(i)]),
-                                      self.endpoints[i], self.per_edge) for i in idx]
+        pts = [self.encoder_points(int(i), n, np.random.default_rng([self.seed, epoch, int(i)])) for i in idx]
         return torch.as_tensor(np.stack(pts), dtype=torch.float32)
 
 
@@ -246,12 +264,8 @@ def train_vae(config: dict, train_items, val_items=None, run_dir=None, progress:
 
     tcfg = TrainConfig(**config["train"])
     model = model if model is not None else build_vae(config)
-    train_set = PanelFieldDataset(train_items, config["sampling"], config["loss"]["udf_trunc"], seed=tcfg.seed,
-                                  progress=progress)
-    val_set = None
-    if val_items:
-        val_set = PanelFieldDataset(val_items, config["sampling"], config["loss"]["udf_trunc"], seed=tcfg.seed + 1,
-                                    fixed=True)
+    train_set = PanelFieldDataset.from_config(train_items, config, seed=tcfg.seed, progress=progress)
+    val_set = PanelFieldDataset.from_config(val_items, config, seed=tcfg.seed + 1, fixed=True) if val_items else None
     loss_cfg = config["loss"]
     anneal_steps = float(loss_cfg.get("freq_anneal", OPTIONAL["loss"]["freq_anneal"])) * tcfg.steps
     decoder = model.decoder

@@ -90,6 +90,34 @@ def test_sample_pool_reuses_epochs_modulo_its_size():
     assert torch.equal(fresh[0]["query"], q[1])  # the pool holds exactly the samples of its epochs
 
 
+def square_with_split(split: bool):
+    """A 40 cm square; ``split`` adds a vertex in the middle of its bottom edge (the same outline)."""
+    v = np.array([[0, 0], [20, 0], [40, 0], [40, 40], [0, 40]], float)[[0, 1, 2, 3, 4] if split else [0, 2, 3, 4]]
+    return Panel("sq", v, [Edge(i, (i + 1) % len(v), "line", ()) for i in range(len(v))])
+
+
+def test_encoder_udf_input_shows_a_vertex_that_positions_hide():
+    cfg = tiny_config()
+    assert "enc_udf" not in cfg["model"]  # off: the shipped checkpoint's config is unchanged
+    cfg["model"]["enc_udf"] = True
+    assert build_vae(cfg).cfg.to_dict()["enc_udf"] is True
+    sets = [vae_train.PanelFieldDataset.from_config([("g", "sq", square_with_split(k))], cfg, fixed=True)
+            for k in (False, True)]
+    a, b = (ds.boundary_batch([0])[0].numpy().astype(float) for ds in sets)
+    assert a.shape == (64, 3)
+    assert np.abs(a[:, :2] - b[:, :2]).max() < 1e-6  # the same points on the same outline
+    for ds, pts in zip(sets, (a, b)):  # third column: the truncated d_p at each point
+        assert np.allclose(pts[:, 2], np.minimum(fields.udf(pts[:, :2], ds.endpoints[0]), 0.3), atol=1e-6)
+    x, y = sets[1].endpoints[0].T
+    mid = np.argmin(np.abs(x) + np.abs(y + 1))  # the split vertex, bottom middle of the square
+    near = np.linalg.norm(b[:, :2] - sets[1].endpoints[0][mid], axis=1) < 0.1
+    assert near.any() and (b[near, 2] < 0.1).all() and (a[near, 2] > 0.2).all()
+    model = build_vae(cfg)
+    assert model.encode(torch.as_tensor(b[None], dtype=torch.float32))[0].shape == (1, TINY["z_dim"])
+    with pytest.raises(sewnb.errors.ConfigError, match="3 numbers per boundary point"):
+        model.encode(torch.as_tensor(b[None, :, :2], dtype=torch.float32))
+
+
 def test_loss_terms_and_eikonal_of_an_exact_sdf():
     torch.manual_seed(0)
     cfg = tiny_config()

@@ -121,7 +121,10 @@ class TransitionDown(nn.Module):
 
 
 class PointTransformerEncoder(nn.Module):
-    """Point set (B, N, dim) -> global feature (B, out_dim).
+    """Point set (B, N, dim + in_features) -> global feature (B, out_dim).
+
+    The first ``dim`` numbers of a point are its position (neighbourhoods, relative positions);
+    ``in_features`` more (default none) enter the first embedding only.
 
     ``channels`` lists the width of each stage; between stages a :class:`TransitionDown`
     reduces the points by ``stride``. Each stage has ``blocks_per_stage`` blocks (sharing one
@@ -129,10 +132,10 @@ class PointTransformerEncoder(nn.Module):
     """
 
     def __init__(self, out_dim: int, channels=(32, 64, 128), k: int = 16, stride: int = 4,
-                 blocks_per_stage: int = 1, dim: int = 2):
+                 blocks_per_stage: int = 1, dim: int = 2, in_features: int = 0):
         super().__init__()
-        self.k = k
-        self.embed = mlp(dim, channels[0], channels[0], last_act=True)
+        self.k, self.dim = k, dim
+        self.embed = mlp(dim + in_features, channels[0], channels[0], last_act=True)
         self.stages = nn.ModuleList()
         self.downs = nn.ModuleList()
         for i, c in enumerate(channels):
@@ -143,6 +146,7 @@ class PointTransformerEncoder(nn.Module):
 
     def forward(self, p: torch.Tensor) -> torch.Tensor:
         x = self.embed(p)
+        p = p[..., : self.dim]
         for i, blocks in enumerate(self.stages):
             if i > 0:
                 x, p = self.downs[i - 1](x, p)

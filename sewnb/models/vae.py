@@ -1,7 +1,8 @@
 """The panel VAE of Sec. 3.1: boundary points -> (mu, log sigma^2) -> z -> f(x, z) = (d_c, d_p).
 
 * Encoder: a point transformer (:mod:`sewnb.models.point_transformer`) over points sampled
-  on the panel boundary in the normalized square (positions only), a linear head to
+  on the panel boundary in the normalized square (positions only, as in the paper; with
+  ``enc_udf`` each point also carries its d_p, see below), a linear head to
   ``mu`` and ``logvar``. ``logvar`` starts at ``logvar_offset`` (-8): with log sigma^2 = 0 at
   initialisation the sampled z is pure N(0, 1) noise and Adam needs thousands of steps to
   shrink it, so the decoder first learns to ignore z (measured: sdf L1 0.062 after 250 steps).
@@ -13,6 +14,13 @@
   derivatives; this is the IGR/DeepSDF choice), or ``SiLU``.
   The two outputs are the signed distance to the boundary ``d_c`` and the (truncated)
   unsigned distance to the edge endpoints ``d_p`` (Eq. 2), both in normalized units.
+
+``enc_udf`` (off in the presets so far; sewnb's choice, not the paper's): positions alone cannot
+show a vertex where the outline runs straight or smoothly through it (a collinear split, two
+tangent-continuous curves), yet d_p must have a zero there. With ``enc_udf`` every boundary point
+is ``(x, y, d_p(x, y))``, the truncated distance to the nearest endpoint, so the encoder sees where
+every endpoint is. The encoder only ever encodes true panels (training data, completion targets),
+so the extra input is always available.
 
 The model is built from a plain dict (``VAEConfig.to_dict()``) so :mod:`sewnb.checkpoints`
 can rebuild it from ``config.json``.
@@ -42,6 +50,11 @@ class VAEConfig:
     act: str = "softplus"      # "softplus" (beta=100) or "silu"
     softplus_beta: float = 100.0
     logvar_offset: float = -8.0  # added to the encoder's log sigma^2: start with little sampling noise
+    # the encoder also sees d_p (truncated) at each boundary point: (x, y, d_p) instead of (x, y).
+    # Not in the paper (positions only), see PanelVAE; written to config.json only when on
+    enc_udf: bool = False
+
+    OMIT_WHEN_DEFAULT = ("enc_udf",)  # keys added after the shipped checkpoint: its config.json lacks them
 
     @classmethod
     def from_dict(cls, d: dict | None) -> "VAEConfig":
@@ -60,6 +73,9 @@ class VAEConfig:
     def to_dict(self) -> dict:
         d = asdict(self)
         d["enc_channels"] = list(self.enc_channels)
+        for name in self.OMIT_WHEN_DEFAULT:
+            if d[name] == type(self).__dataclass_fields__[name].default:
+                del d[name]
         return d
 
 
@@ -164,7 +180,8 @@ class PanelVAE(nn.Module):
         self.cfg = cfg if isinstance(cfg, VAEConfig) else VAEConfig.from_dict(cfg)
         c = self.cfg
         self.encoder = PointTransformerEncoder(2 * c.z_dim, channels=tuple(c.enc_channels), k=c.enc_k,
-                                               stride=c.enc_stride, blocks_per_stage=c.enc_blocks, dim=2)
+                                               stride=c.enc_stride, blocks_per_stage=c.enc_blocks, dim=2,
+                                               in_features=int(c.enc_udf))
         self.decoder = FiLMDecoder(c)
 
     @property
@@ -172,6 +189,11 @@ class PanelVAE(nn.Module):
         return self.cfg.z_dim
 
     def encode(self, boundary: torch.Tensor):
+        """``boundary`` (B, Nb, 2), or (B, Nb, 3) with d_p as the third column (``enc_udf``)."""
+        want = 2 + int(self.cfg.enc_udf)
+        if boundary.shape[-1] != want:
+            raise ConfigError(f"the VAE encoder takes {want} numbers per boundary point (enc_udf="
+                              f"{self.cfg.enc_udf}), got {boundary.shape[-1]}")
         h = self.encoder(boundary)
         mu, logvar = h.chunk(2, dim=-1)
         return mu, (logvar + self.cfg.logvar_offset).clamp(-14.0, 6.0)
