@@ -88,12 +88,12 @@ class Environment:
         p.text(self.report())
 
 
-_FLUSH_DENORMAL = {"on": False}
+def flush_denormal_on() -> bool:
+    """Whether this thread flushes denormals to zero now (``torch`` has no getter: 1e-310, a float64
+    denormal, reads back as 0 only while flush-to-zero is on). Code that must turn it off restores this."""
+    import torch
 
-
-def flush_denormal_requested() -> bool:
-    """Whether :func:`setup` turned flush-to-zero on (code that must turn it off restores this)."""
-    return _FLUSH_DENORMAL["on"]
+    return torch.tensor([1e-310], dtype=torch.float64).mul(1.0).item() == 0.0
 
 
 def seed_everything(seed: int) -> None:
@@ -117,7 +117,7 @@ def setup(seed: int = 0, verbose: bool = True) -> Environment:
     n = threads()
     torch.set_num_threads(n)
     # Softplus(beta=100) MLPs produce denormals; this CPU is ~10x slower on them.
-    _FLUSH_DENORMAL["on"] = bool(torch.set_flush_denormal(True))
+    torch.set_flush_denormal(True)
     versions = {
         "sewnb": __version__,
         "python": platform.python_version(),

@@ -3,7 +3,10 @@
 scipy 1.17's ``cKDTree`` *build* (balanced, median splits) segfaults on some inputs when the
 CPU flushes denormals to zero (FTZ/DAZ, which :func:`sewnb.setup` turns on for Softplus(β=100)
 speed): e.g. 160 points resampled on the outline of a square. Queries on a built tree are fine.
-:func:`kdtree` builds with denormals kept, then restores the set-up's setting.
+:func:`kdtree` builds with denormals kept, then restores the setting it found (whoever set it:
+:func:`sewnb.setup` or the user). Restoring only what ``setup`` had asked for once left a process that
+called ``torch.set_flush_denormal(True)`` itself with denormals on after its first k-d tree, and a
+training step ~2x slower (a throwaway timing of a tutorial-preset VAE step, session 19: 3.8 s against 1.8 s).
 """
 from __future__ import annotations
 
@@ -17,8 +20,9 @@ from . import config
 def kdtree(points, **kwargs) -> cKDTree:
     """``cKDTree(points, **kwargs)`` built with flush-to-zero off (see the module docstring)."""
     points = np.asarray(points, dtype=np.float64)
+    was_on = config.flush_denormal_on()
     torch.set_flush_denormal(False)
     try:
         return cKDTree(points, **kwargs)
     finally:
-        torch.set_flush_denormal(config.flush_denormal_requested())
+        torch.set_flush_denormal(was_on)

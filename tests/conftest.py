@@ -2,8 +2,6 @@
 import pytest
 import torch
 
-from sewnb import config
-
 
 @pytest.fixture(autouse=True)
 def _reset_flush_denormal():
@@ -11,7 +9,6 @@ def _reset_flush_denormal():
     test so later tests (hypothesis needs subnormal floats) see IEEE arithmetic."""
     yield
     torch.set_flush_denormal(False)
-    config._FLUSH_DENORMAL["on"] = False
 
 
 @pytest.fixture(scope="module")

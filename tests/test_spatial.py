@@ -32,7 +32,14 @@ def test_flush_to_zero_is_restored_after_a_build():
     import sewnb
     from sewnb.spatial import kdtree
 
+    from sewnb.config import flush_denormal_on
+
     sewnb.setup(0, verbose=False)
     kdtree(np.random.default_rng(0).random((50, 2)))
     # 1e-310 is denormal: it reads back as 0 only while flush-to-zero is on
     assert torch.tensor([1e-310], dtype=torch.float64).mul(1.0).item() == 0.0
+    # turned on by hand (no setup), or off: either is kept
+    for on in (True, False):
+        torch.set_flush_denormal(on)
+        kdtree(np.random.default_rng(1).random((50, 2)))
+        assert flush_denormal_on() is on
