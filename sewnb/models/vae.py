@@ -20,7 +20,10 @@ show a vertex where the outline runs straight or smoothly through it (a collinea
 tangent-continuous curves), yet d_p must have a zero there. With ``enc_udf`` every boundary point
 is ``(x, y, d_p(x, y))``, the truncated distance to the nearest endpoint, so the encoder sees where
 every endpoint is. The encoder only ever encodes true panels (training data, completion targets),
-so the extra input is always available.
+so the extra input is always available. Measured (``benchmarks/compare_vae_configs.py``, 1,000 steps,
+128 validation panels, session 19): edge-count accuracy 0.242 against 0.266 without it, endpoint
+error 2.04 against 2.88 cm, the same IoU and val loss. The decoder, not the encoder, limits the
+endpoints, so it stays off.
 
 The model is built from a plain dict (``VAEConfig.to_dict()``) so :mod:`sewnb.checkpoints`
 can rebuild it from ``config.json``.
