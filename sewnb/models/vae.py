@@ -15,7 +15,7 @@
   The two outputs are the signed distance to the boundary ``d_c`` and the (truncated)
   unsigned distance to the edge endpoints ``d_p`` (Eq. 2), both in normalized units.
 
-``enc_udf`` (off in the presets so far; sewnb's choice, not the paper's): positions alone cannot
+``enc_udf`` (off in the presets; sewnb's option, not the paper's): positions alone cannot
 show a vertex where the outline runs straight or smoothly through it (a collinear split, two
 tangent-continuous curves), yet d_p must have a zero there. With ``enc_udf`` every boundary point
 is ``(x, y, d_p(x, y))``, the truncated distance to the nearest endpoint, so the encoder sees where
@@ -54,7 +54,7 @@ class VAEConfig:
     softplus_beta: float = 100.0
     logvar_offset: float = -8.0  # added to the encoder's log sigma^2: start with little sampling noise
     # the encoder also sees d_p (truncated) at each boundary point: (x, y, d_p) instead of (x, y).
-    # Not in the paper (positions only), see PanelVAE; written to config.json only when on
+    # Not in the paper (positions only), see the module docstring; written to config.json only when on
     enc_udf: bool = False
 
     OMIT_WHEN_DEFAULT = ("enc_udf",)  # keys added after the shipped checkpoint: its config.json lacks them
