@@ -60,7 +60,8 @@ _TUTORIAL = {
 # keys a preset may leave out (the shipped checkpoint's config predates them), per section, with the
 # value used then; compare_vae_configs.py may override them. loss.freq_anneal: the fraction of the
 # steps over which the decoder's Fourier octaves open one by one (coarse to fine; 0: all from the start)
-OPTIONAL = {"sampling": {"per_edge": 0.0}, "loss": {"freq_anneal": 0.0}, "model": {"enc_udf": False}}
+OPTIONAL = {"sampling": {"per_edge": 0.0}, "loss": {"freq_anneal": 0.0},
+            "model": {k: VAEConfig.__dataclass_fields__[k].default for k in VAEConfig.OMIT_WHEN_DEFAULT}}
 _PAPER = {  # the paper gives no sizes; these follow DeepSDF/ISP-scale decoders and a full PT encoder
     "model": VAEConfig(z_dim=64, enc_channels=(64, 128, 256, 512), enc_k=16, enc_stride=4, enc_blocks=2,
                        dec_hidden=512, dec_layers=8, n_freq=8, act="softplus").to_dict(),
@@ -149,7 +150,7 @@ class PanelFieldDataset(torch.utils.data.Dataset):
     def from_config(cls, items, config: dict, seed: int = 0, fixed: bool = False, progress: bool = False):
         """The dataset a training config (preset dict) describes: its sampling, truncation, encoder input."""
         return cls(items, config["sampling"], config["loss"]["udf_trunc"], seed=seed, fixed=fixed, progress=progress,
-                   encoder_udf=config["model"].get("enc_udf", OPTIONAL["model"]["enc_udf"]))
+                   encoder_udf=VAEConfig.from_dict(config["model"]).enc_udf)
 
     def __len__(self) -> int:
         return len(self.outlines)
