@@ -438,12 +438,10 @@ class SDFGrid:
         uc = np.clip(u, 0, n - 1 - 1e-6)
         i = np.floor(np.nan_to_num(uc)).astype(np.int64)  # NaN points give NaN distances
         f = uc - i
-        V = self.values
-        c = np.empty((len(p), 2, 2, 2))
-        for a in (0, 1):
-            for b in (0, 1):
-                for cc in (0, 1):
-                    c[:, a, b, cc] = V[i[:, 0] + a, i[:, 1] + b, i[:, 2] + cc]
+        s0, s1 = n[1] * n[2], n[2]  # the 8 corners in one gather from the flat values
+        corners = np.array([a * s0 + b * s1 + cc for a in (0, 1) for b in (0, 1) for cc in (0, 1)])
+        base = i[:, 0] * s0 + i[:, 1] * s1 + i[:, 2]
+        c = self.values.ravel()[base[:, None] + corners].astype(np.float64).reshape(-1, 2, 2, 2)
         fx, fy, fz = f[:, 0:1, None], f[:, 1], f[:, 2]
         cx = c[:, 0] * (1 - fx) + c[:, 1] * fx  # (N,2,2) over y,z
         cy = cx[:, 0] * (1 - fy[:, None]) + cx[:, 1] * fy[:, None]  # (N,2) over z
