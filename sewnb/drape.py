@@ -21,7 +21,11 @@ Cloth model (cm, g, s), rest shape = the 2D panels (:class:`sewnb.panel_mesh.Gar
   grid with Coulomb friction; the grid is the body *closed* by a ball of ``body_closing`` cm
   (:meth:`sewnb.body.SDFGrid.closed`: no vertex fits at ``eps`` from both walls of a narrower
   slit); vertices that start more than ``free_depth`` inside the body pass through it while the
-  seams close; garments with pants go on the legs-apart body (:func:`drape_body`);
+  seams close; garments with pants go on the legs-apart body (:func:`drape_body`); optionally
+  (``edge_contact``) edges too: an edge whose quarter or mid point comes within ``edge_contact``
+  of the body is held off it, by a projection with friction and by accumulated forces
+  (:meth:`ClothSolver.edge_contact`, :meth:`ClothSolver.edge_contact_forces`), since at 2 cm a
+  stretched edge spans a limb with both ends outside it (not a term of :class:`EnergyModel`);
 * cloth-cloth contact: vertices closer than ``self_distance`` that are more than two rings apart
   in the mesh (seams count as edges) are pushed apart (KD-tree pairs), before the body
   collision of every local/global iteration, so folds and layers do not pass through each other.
@@ -107,7 +111,8 @@ class DrapeConfig:
     static_frames: int = 3
     contact_forces: bool = True   # the body's support enters the global step as accumulated contact forces (ClothSolver._contact_forces)
     contact_release: float = 1.0  # cm beyond its offset at which a vertex's contact force is dropped
-    edge_contact: float = -1.0  # cm: cloth edges whose midpoint/quarter points are closer than this to the body (both ends outside it) are pushed out whole (<0: off)
+    edge_contact: float = -1.0  # cm: cloth edges whose midpoint/quarter points are closer than this to the body (both ends outside it) are pushed out whole, with friction,
+                                # and (with contact_forces) held off it by accumulated forces in the global solve (ClothSolver.edge_contact_forces); <0: off
     collision_penalty: float = 1.0e5  # k_c of the differentiable energy
 
 
@@ -471,39 +476,87 @@ class ClothSolver:
         budget = np.maximum(mu * rn - np.linalg.norm(rt, axis=1), 0.0) / w
         return r, budget
 
-    def edge_contact(self, x):
-        """Edge-body contact: an edge with both ends outside the body one of whose points at
-        t = 1/4, 1/2, 3/4 (those the DSR's crossing test samples) comes closer than
-        ``edge_contact`` to it (a cloth edge spanning a limb thinner than the mesh, or cutting a
-        corner of the body; vertex contacts never see these) is moved out rigidly along the
-        normal at its deepest point by the penetration there; a vertex of several such edges
-        takes their mean. A point can only reach if ``max(d_a - t|ab|, d_b - (1-t)|ab|) <
-        edge_contact`` (the SDF is 1-Lipschitz), so only those are queried."""
-        m = self.cfg.edge_contact
+    def _edge_points(self, x, margin: float, also=None, reach: float = 0.0):
+        """The cloth edges (both ends outside the body) one of whose points at t = 1/4, 1/2, 3/4
+        (those the DSR's crossing test samples) comes closer than ``margin`` to the body: (edge
+        rows into :meth:`edges`, t, SDF and unit normal at the deepest such point). A point can
+        only reach if ``max(d_a - t|ab|, d_b - (1-t)|ab|) < margin`` (the SDF is 1-Lipschitz), so
+        only those are queried. ``also``: (E,) bool, edges also returned while their deepest
+        point is closer than ``reach``."""
         e = self.edges()
         dv = self.grid.query(x, with_grad=False)
-        e = e[(dv[e[:, 0]] >= 0) & (dv[e[:, 1]] >= 0)]
-        da, db = dv[e[:, 0]], dv[e[:, 1]]
-        a, b = x[e[:, 0]], x[e[:, 1]]
+        rows = np.flatnonzero((dv[e[:, 0]] >= 0) & (dv[e[:, 1]] >= 0))
+        a, b = x[e[rows, 0]], x[e[rows, 1]]
+        da, db = dv[e[rows, 0]], dv[e[rows, 1]]
         ln = np.linalg.norm(b - a, axis=1)
-        pen, nrm = np.zeros(len(e)), np.zeros((len(e), 3))
+        best = np.full(len(rows), np.inf)
+        tt, nrm = np.zeros(len(rows)), np.zeros((len(rows), 3))
+        keep = np.zeros(len(rows), bool) if also is None else also[rows]
         for t in (0.25, 0.5, 0.75):
-            near = np.flatnonzero(np.maximum(da - t * ln, db - (1 - t) * ln) < m)
+            near = np.flatnonzero((np.maximum(da - t * ln, db - (1 - t) * ln) < margin) | keep)
             if not len(near):
                 continue
             d, n = self.grid.query(a[near] + t * (b[near] - a[near]))
-            deeper = m - d > pen[near]
-            pen[near[deeper]], nrm[near[deeper]] = (m - d)[deeper], n[deeper]
-        hit = pen > 0
-        if not hit.any():
+            deeper = d < best[near]
+            k = near[deeper]
+            best[k], tt[k], nrm[k] = d[deeper], t, n[deeper]
+        hit = (best < margin) | keep & (best < reach)
+        n = nrm[hit] / np.maximum(np.linalg.norm(nrm[hit], axis=1, keepdims=True), 1e-9)
+        return rows[hit], tt[hit], best[hit], n
+
+    def edge_contact(self, x, x_start=None, mu: float = 0.0, fe=None):
+        """Edge-body contact: an edge with both ends outside the body whose quarter or mid point
+        comes closer than ``edge_contact`` to it (a cloth edge spanning a limb thinner than the
+        mesh, or cutting a corner of the body; vertex contacts never see these) is moved out
+        rigidly along the normal at its deepest point by the penetration there; a vertex of
+        several such edges takes their mean (:meth:`_edge_points`). With ``x_start`` (the step's
+        start) and friction ``mu``, the edge's mean tangential motion since then is cancelled up
+        to ``mu`` times that penetration plus the displacement per step of its accumulated
+        normal force ``fe`` (:meth:`edge_contact_forces`), as for a vertex (:meth:`_collide`):
+        frictionless edges let the cloth they hold creep round a limb."""
+        m = self.cfg.edge_contact
+        rows, _, d, n = self._edge_points(x, m)
+        if not len(rows):
             return x
-        e, pen, n = e[hit], pen[hit], nrm[hit]
-        push = pen[:, None] * n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-9)
+        e = self.edges()[rows]
+        pen = m - d
+        push = pen[:, None] * n
+        if x_start is not None and mu > 0:
+            mv = 0.5 * ((x[e[:, 0]] - x_start[e[:, 0]]) + (x[e[:, 1]] - x_start[e[:, 1]]))
+            tang = mv - (mv * n).sum(1, keepdims=True) * n
+            tl = np.linalg.norm(tang, axis=1, keepdims=True)
+            cone = pen if fe is None else pen + fe[rows] * self.h**2 / (0.5 * (self.mass[e[:, 0]] + self.mass[e[:, 1]]))
+            push = push - np.minimum(1.0, mu * cone[:, None] / np.maximum(tl, 1e-12)) * tang
         dx = np.zeros_like(x)
         np.add.at(dx, e[:, 0], push)
         np.add.at(dx, e[:, 1], push)
         cnt = np.bincount(e.reshape(-1), minlength=len(x))[:, None]
         return x + dx / np.maximum(cnt, 1)
+
+    def edge_contact_forces(self, fe, xs):
+        """Accumulated edge contact forces, the edge counterpart of :meth:`_contact_forces`: a
+        post-projection alone (:meth:`edge_contact`) is undone by the next global solve, which
+        still pulls the edge into the limb, so the edge jitters and the cloth never comes to
+        rest. Each iteration the normal force of an edge grows by ``m / h^2 (edge_contact - d)``
+        at its deepest point of the solve's result ``xs`` (m: its ends' mean mass, shared among
+        the edges an end belongs to, so the step cannot overshoot; shrinks once the point is
+        outside), and enters the next global solves as the forces ``(1 - t) f n``
+        and ``t f n`` on its ends, so the solve itself places the edge outside and the
+        projection comes to nothing at rest. ``fe``: (E,) normal force per edge of :meth:`edges`
+        (no friction). Returns ``fe`` and the (V, 3) vertex forces."""
+        m = self.cfg.edge_contact
+        e = self.edges()
+        rows, t, d, n = self._edge_points(xs, m, also=fe > 0, reach=m + self.cfg.contact_release)
+        ends = e[rows]
+        share = np.bincount(ends.reshape(-1), minlength=len(xs))  # a vertex may end several such edges
+        w = 0.5 * (self.mass[ends[:, 0]] + self.mass[ends[:, 1]]) / self.h**2 / np.maximum(share[ends].max(1), 1)
+        out = np.zeros_like(fe)
+        out[rows] = np.maximum(fe[rows] + w * (m - d), 0.0)
+        f = out[rows][:, None] * n
+        r = np.zeros_like(xs)
+        np.add.at(r, e[rows, 0], (1 - t)[:, None] * f)
+        np.add.at(r, e[rows, 1], t[:, None] * f)
+        return out, r
 
     def edges(self) -> np.ndarray:
         """(E, 2) unique mesh edges of the simulated (welded) vertices."""
@@ -629,6 +682,7 @@ class ClothSolver:
         frames = 0
         hit = np.zeros(len(x), bool)
         r = np.zeros_like(x)  # accumulated contact forces (contact_forces)
+        fe, r_edge = np.zeros(len(S.edges())), np.zeros_like(x)  # and those of edges (edge_contact)
         budget = np.zeros(len(x))
         bar = tqdm(total=c.max_frames, disable=not progress, desc="drape", leave=False)
         for frame in range(c.max_frames):
@@ -640,6 +694,7 @@ class ClothSolver:
                     x, v, y_att, budget = (W.pool(S.unpool(a)) for a in (x, v, y_att, budget))
                     r = W.pool(S.unpool(r / S._count[:, None])) * W._count[:, None]  # a merged vertex carries both forces
                     S = W
+                    fe, r_edge = np.zeros(len(S.edges())), np.zeros_like(x)  # the edges changed: built up again
                     gap0 = np.zeros((S.A.shape[0], 3))
                     mh = (S.mass / h**2)[:, None]
             g = c.gravity * float(np.clip((frame - close) / 10.0 + 1.0, 0.0, 1.0))
@@ -663,7 +718,7 @@ class ClothSolver:
                     att = xn.copy()
                     att[:, 1] = y_att
                     rhs = rhs_fixed + S._rhs_stretch(xn) + S._rhs_bend(xn) + S.att[:, None] * att
-                    xn = solve(rhs + r) if forces else solve(rhs)
+                    xn = solve(rhs + r + r_edge) if forces else solve(rhs)
                     if c.max_stretch > 0:
                         xn = S.limit_strain(xn)
                     if c.self_distance > 0:
@@ -676,7 +731,9 @@ class ClothSolver:
                         r, budget = S._contact_forces(r, xs, xn, hit, mu)
                         r[free], budget[free] = 0.0, 0.0
                     if c.edge_contact >= 0 and not closing:
-                        xn = S.edge_contact(xn)
+                        if forces:
+                            fe, r_edge = S.edge_contact_forces(fe, xs)
+                        xn = S.edge_contact(xn, x, mu, fe if forces else None)
                     xn[free] = keep  # blocked by a shoulder: they pass through it
                 if not np.isfinite(xn).all() or np.abs(xn).max() > 1e4:
                     bar.close()

@@ -540,16 +540,22 @@ def test_contact_offset_ramps_up_from_a_stitched_sleeve():
     assert np.array_equal(D.contact_offsets(gm, D.DrapeConfig(offset_ramp=0.0)), np.where(front, 1.5, 0.5))
 
 
-def test_edge_contact_lifts_cloth_edges_off_a_limb_thinner_than_the_mesh():
-    """A 0.4 cm rod under a 2 cm mesh passes between the vertices: vertex contacts alone never
-    see it; edge contact moves the edges that span it out."""
+def _sheet_through_rod():
+    """A 20 cm sheet at y = 100 cm meshed at 2 cm, and the SDF of a 0.4 cm rod along x at
+    y = 100, z = 1.23, thinner than the mesh: it passes between the sheet's vertices."""
     lo, h = np.array([-15.0, 95.0, -15.0]), 0.25
     n = np.array([121, 41, 121])
     ax = [lo[i] + h * np.arange(n[i]) for i in range(3)]
     P = np.stack(np.meshgrid(*ax, indexing="ij"), -1)
     rod = B.SDFGrid(np.hypot(P[..., 1] - 100.0, P[..., 2] - 1.23) - 0.4, lo, h)
     sheet = rect("sheet", 20, 20, T=(-10, 100.0, 10), R=(-90, 0, 0))
-    gm = pm.garment_mesh(Pattern("s", {"sheet": sheet}, []), 2.0)
+    return sheet, rod, pm.garment_mesh(Pattern("s", {"sheet": sheet}, []), 2.0)
+
+
+def test_edge_contact_lifts_cloth_edges_off_a_limb_thinner_than_the_mesh():
+    """A 0.4 cm rod under a 2 cm mesh passes between the vertices: vertex contacts alone never
+    see it; edge contact moves the edges that span it out."""
+    sheet, rod, gm = _sheet_through_rod()
     x = gm.x0 + np.array([0.0, 0.05, 0.0])
     assert np.ptp(x[:, 1]) < 1e-6
     before = dsr.body_crossings(x, gm.faces, rod, 0.0)
@@ -565,6 +571,30 @@ def test_edge_contact_lifts_cloth_edges_off_a_limb_thinner_than_the_mesh():
     assert dsr.body_crossings(y_on, gm.faces, rod, 0.0) == 0
     far = np.abs(x[:, 2] - 1.23) > 4.0
     assert np.abs(y_on[far] - x[far]).max() == 0.0  # edges away from the rod are untouched
+
+
+def test_edge_contact_forces_make_the_solve_itself_clear_a_thin_limb():
+    """The accumulated edge forces are an integral controller on the global solve: iterating the
+    projective-dynamics solve of a sheet whose inertial target passes through a 0.4 cm rod (no
+    vertex touches it), with the edge forces of each result fed to the next solve, ends with the
+    solve's own result clear of the rod, so the post-projection (:meth:`edge_contact`) has
+    nothing left to do; at the start 20 edges cross it."""
+    sheet, rod, gm = _sheet_through_rod()
+    S = D.ClothSolver(gm, rod, D.DrapeConfig(edge_contact=0.05, thickness=0.1, sleeve_thickness=0.1, body_closing=0.0))
+    y = gm.x0 + np.array([0.0, 0.05, 0.0])
+    mh = (S.mass / S.h**2)[:, None]
+    fe, r = np.zeros(len(S.edges())), np.zeros_like(y)
+    x = y.copy()
+    for it in range(1000):
+        x = S.solve(mh * y + S._rhs_stretch(x) + S._rhs_bend(x) + r)
+        if it == 0:
+            assert dsr.body_crossings(x, gm.faces, rod, 0.0) >= 15
+        fe, r = S.edge_contact_forces(fe, x)
+        assert (fe >= 0).all()
+    assert dsr.body_crossings(x, gm.faces, rod, 0.0) == 0
+    assert np.abs(S.edge_contact(x) - x).max() < 1e-3
+    assert np.abs(r).sum() > 0  # the rod holds the sheet up through the forces
+    assert np.abs(x - y).max() < 1.0  # lifted off the rod, not thrown
 
 
 def test_strain_limiting_pulls_an_overstretched_corner_back():
