@@ -112,7 +112,8 @@ class DrapeConfig:
     contact_forces: bool = True   # the body's support enters the global step as accumulated contact forces (ClothSolver._contact_forces)
     contact_release: float = 1.0  # cm beyond its offset at which a vertex's contact force is dropped
     edge_contact: float = -1.0  # cm: cloth edges whose midpoint/quarter points are closer than this to the body (both ends outside it) are pushed out whole, with friction,
-                                # and (with contact_forces) held off it by accumulated forces in the global solve (ClothSolver.edge_contact_forces); <0: off
+                                # and (with contact_forces) held off it by accumulated forces in the global solve (ClothSolver.edge_contact_forces); <0: off.
+                                # At 0.25 the 99 sleeved generated garments drape 71/99 vs 71/99 (12 gained, 12 lost): body_penetration 0 vs 21, but not_static 16 vs 0, seams_open 12 vs 8, 2.4x the time
     collision_penalty: float = 1.0e5  # k_c of the differentiable energy
 
 
