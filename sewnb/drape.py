@@ -683,7 +683,7 @@ class ClothSolver:
         frames = 0
         hit = np.zeros(len(x), bool)
         r = np.zeros_like(x)  # accumulated contact forces (contact_forces)
-        fe, r_edge = np.zeros(len(S.edges())), np.zeros_like(x)  # and those of edges (edge_contact)
+        fe = r_edge = None  # and those of edges (edge_contact), once the seams have closed
         budget = np.zeros(len(x))
         bar = tqdm(total=c.max_frames, disable=not progress, desc="drape", leave=False)
         for frame in range(c.max_frames):
@@ -695,7 +695,7 @@ class ClothSolver:
                     x, v, y_att, budget = (W.pool(S.unpool(a)) for a in (x, v, y_att, budget))
                     r = W.pool(S.unpool(r / S._count[:, None])) * W._count[:, None]  # a merged vertex carries both forces
                     S = W
-                    fe, r_edge = np.zeros(len(S.edges())), np.zeros_like(x)  # the edges changed: built up again
+                    fe = r_edge = None  # the edges changed: built up again
                     gap0 = np.zeros((S.A.shape[0], 3))
                     mh = (S.mass / h**2)[:, None]
             g = c.gravity * float(np.clip((frame - close) / 10.0 + 1.0, 0.0, 1.0))
@@ -719,7 +719,7 @@ class ClothSolver:
                     att = xn.copy()
                     att[:, 1] = y_att
                     rhs = rhs_fixed + S._rhs_stretch(xn) + S._rhs_bend(xn) + S.att[:, None] * att
-                    xn = solve(rhs + r + r_edge) if forces else solve(rhs)
+                    xn = solve(rhs) if not forces else solve(rhs + r) if r_edge is None else solve(rhs + r + r_edge)
                     if c.max_stretch > 0:
                         xn = S.limit_strain(xn)
                     if c.self_distance > 0:
@@ -733,7 +733,7 @@ class ClothSolver:
                         r[free], budget[free] = 0.0, 0.0
                     if c.edge_contact >= 0 and not closing:
                         if forces:
-                            fe, r_edge = S.edge_contact_forces(fe, xs)
+                            fe, r_edge = S.edge_contact_forces(np.zeros(len(S.edges())) if fe is None else fe, xs)
                         xn = S.edge_contact(xn, x, mu, fe if forces else None)
                     xn[free] = keep  # blocked by a shoulder: they pass through it
                 if not np.isfinite(xn).all() or np.abs(xn).max() > 1e4:
