@@ -100,6 +100,7 @@ class DrapeConfig:
     self_distance: float = 1.5  # cm: cloth-cloth repulsion between vertices > 2 rings apart (0: off)
     self_sided: bool = False   # cloth-cloth pairs are pushed apart along their separation at the step's start, so they cannot swap sides within a step. Off: on the first 179 GCD garments 135 vs 133 succeed (13 gained, 11 lost: chaos), self_intersection 25 vs 26
     weld_distance: float = 1.5  # cm: stitched pairs this close are welded (start, and when the seams have closed); 0: off
+    weld_all: bool = False     # when the seams have closed, weld every stitched pair however far apart (GarmentCodeData welds them all before it simulates), not only those within weld_distance
     reweld_every: int = 30     # frames: after the seams have closed, weld the pairs that came within weld_distance since (0: only once)
     prewrap: bool = True       # wrap the flat panels around the body first (sewnb.placement)
     armhole_bend: float = WrapConfig.armhole_bend  # cm (24): bend each wrapped sleeve's armhole onto the bodice's over this length of sleeve (WrapConfig.armhole_bend; 0: off). The 128 GCD garments starting with >= 30 sleeve-bodice crossings: 80/128 vs 64/128 without (27 gained, 11 lost, McNemar p = 0.014); all 357 GCD 286 vs 269 (29 gained, 12 lost, p = 0.012); the 99 sleeved generated garments 72/99 vs 77/99 (13 gained, 18 lost, p = 0.47, within the noise)
@@ -272,6 +273,7 @@ class DrapeResult:
     moving_fraction: float
     history: list               # per frame: moving fraction
     anchors: np.ndarray         # (V,) bool: vertices in contact at the end (lagged friction)
+    seam_gap_closed: float = float("nan")  # cm: the largest seam gap when the closing phase ended (what weld_all welds)
 
     def summary(self) -> dict:
         d = {k: v for k, v in asdict(self).items() if k not in ("x", "history", "anchors")}
@@ -680,6 +682,7 @@ class ClothSolver:
         keep_v = (1.0 - c.damping) ** (1.0 / k)  # per step, so a frame removes ``damping``
         mh = (S.mass / h**2)[:, None]
         hist, static_run, static = [], 0, False
+        gap_closed = float("nan")
         frames = 0
         hit = np.zeros(len(x), bool)
         r = np.zeros_like(x)  # accumulated contact forces (contact_forces)
@@ -688,9 +691,11 @@ class ClothSolver:
         bar = tqdm(total=c.max_frames, disable=not progress, desc="drape", leave=False)
         for frame in range(c.max_frames):
             frames = frame + 1
+            if frame == close:
+                gap_closed = float(np.linalg.norm(self.A @ S.unpool(x), axis=1).max(initial=0.0))
             reweld = c.reweld_every > 0 and frame > close and (frame - close) % c.reweld_every == 0
             if c.weld_distance > 0 and (frame == close or reweld):  # weld the stitched pairs within reach
-                W = S.welded_with(S.unpool(x), c.weld_distance)
+                W = S.welded_with(S.unpool(x), np.inf if c.weld_all and frame == close else c.weld_distance)
                 if W is not S:
                     x, v, y_att, budget = (W.pool(S.unpool(a)) for a in (x, v, y_att, budget))
                     r = W.pool(S.unpool(r / S._count[:, None])) * W._count[:, None]  # a merged vertex carries both forces
@@ -757,7 +762,7 @@ class ClothSolver:
         xg = S.unpool(x)
         gap = np.linalg.norm(self.A @ xg, axis=1).max(initial=0.0)
         return DrapeResult(xg, frames, static, False, time.time() - t0, float(gap), hist[-1] if hist else 0.0, hist,
-                           S.unpool(hit))
+                           S.unpool(hit), gap_closed)
 
 
 def weld_groups(gm, x: np.ndarray, dist: float, inv: np.ndarray | None = None) -> np.ndarray:

@@ -133,7 +133,8 @@ def check(gm, result, sdf_grid, th: Thresholds | None = None, body=None) -> dict
     body, for its arm joints)."""
     th = th or Thresholds(resolution=gm.resolution)
     row = {"vertices": gm.n_vertices, "frames": result.frames, "seconds": round(result.seconds, 2),
-           "moving_fraction": result.moving_fraction, "seam_gap_max": result.seam_gap_max}
+           "moving_fraction": result.moving_fraction, "seam_gap_max": result.seam_gap_max,
+           "seam_gap_closed": round(result.seam_gap_closed, 3)}
     kinds = []
     if result.diverged or not np.isfinite(result.x).all():
         kinds.append("diverged")

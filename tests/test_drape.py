@@ -159,6 +159,19 @@ def test_stitched_pairs_that_close_after_the_closing_phase_are_welded():
     assert (gaps[0] > 1e-6).all() and np.abs(gaps[30]).max() == 0.0
 
 
+def test_weld_all_welds_the_pairs_still_apart_when_closing_ends():
+    """``weld_all``: the pairs a one-frame closing phase leaves apart (beyond ``weld_distance``)
+    are welded when it ends, as GarmentCodeData welds every stitch, so no seam is left open
+    even with no later reweld; the skirt still settles on the body."""
+    gm, grid = waist_skirt()
+    kw = dict(resolution=3.0, max_frames=300, min_close_frames=1, close_speed=100.0, reweld_every=0)
+    r = D.ClothSolver(gm, grid, D.DrapeConfig(weld_all=True, **kw)).run()
+    assert r.seam_gap_closed > 2 * D.DrapeConfig().weld_distance  # apart when closing ended
+    assert r.static and r.seam_gap_max == 0.0
+    row = dsr.check(gm, r, grid)
+    assert row["failures"] == [], row
+
+
 def test_nan_is_reported_as_diverged_never_success():
     gm = hanging_square(h=4.0)
     x0 = gm.x0.copy()

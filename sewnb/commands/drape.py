@@ -171,6 +171,7 @@ def run(args) -> int:
               "body_edges": r.get("body_edges", -1), "self_edges": r.get("self_edges", -1),
               "self_edges_start": r.get("self_edges_start", -1),
               "seam_gap": round(float(r.get("seam_gap_max", float("nan"))), 3),
+              "seam_gap_closed": round(float(r.get("seam_gap_closed", float("nan"))), 3),
               "drop_cm": r.get("drop_cm", float("nan")), "contact": r.get("contact", float("nan")),
               "failures": ",".join(r.get("failures", [])) or "-"} for r in rows]
     s = summarize(rows)
@@ -179,6 +180,6 @@ def run(args) -> int:
     emit([{"metric": k, "value": v} for k, v in s.items()], title="draping success rate (DSR)",
          json_path=args.json, key="metric",
          extra={**{f"sample/{t['name']}/{k}": t[k] for t in table for k in ("failures", "seconds", "drop_cm", "contact", "body_edges", "self_edges", "self_edges_start",
-                                                                     "seam_gap", "frames")},
+                                                                     "seam_gap", "seam_gap_closed", "frames")},
                 **{f"sample/{r['name']}/body_edges_{g}": r[f"body_edges_{g}"] for r in rows for g in REGIONS if f"body_edges_{g}" in r}})
     return 0
