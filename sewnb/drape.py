@@ -100,7 +100,8 @@ class DrapeConfig:
     self_distance: float = 1.5  # cm: cloth-cloth repulsion between vertices > 2 rings apart (0: off)
     self_sided: bool = False   # cloth-cloth pairs are pushed apart along their separation at the step's start, so they cannot swap sides within a step. Off: on the first 179 GCD garments 135 vs 133 succeed (13 gained, 11 lost: chaos), self_intersection 25 vs 26
     weld_distance: float = 1.5  # cm: stitched pairs this close are welded (start, and when the seams have closed); 0: off
-    weld_all: bool = False     # when the seams have closed, weld every stitched pair however far apart (GarmentCodeData welds them all before it simulates), not only those within weld_distance
+    weld_all: bool = False     # when the seams have closed, weld every stitched vertex pair however far apart (GarmentCodeData welds them all before it simulates), not only those within weld_distance (weld_groups: except pairs that would collapse a triangle; rows ending inside an edge stay springs).
+                               # It changes 57 of the 200 generated garments (47/57 vs 42/57: 9 gained, 4 lost, p = 0.27; seams_open 8 -> 0) and 121 of the 357 GCD ones (first 44: 31/44 vs 32/44)
     reweld_every: int = 30     # frames: after the seams have closed, weld the pairs that came within weld_distance since (0: only once)
     prewrap: bool = True       # wrap the flat panels around the body first (sewnb.placement)
     armhole_bend: float = WrapConfig.armhole_bend  # cm (24): bend each wrapped sleeve's armhole onto the bodice's over this length of sleeve (WrapConfig.armhole_bend; 0: off). The 128 GCD garments starting with >= 30 sleeve-bodice crossings: 80/128 vs 64/128 without (27 gained, 11 lost, McNemar p = 0.014); all 357 GCD 286 vs 269 (29 gained, 12 lost, p = 0.012); the 99 sleeved generated garments 72/99 vs 77/99 (13 gained, 18 lost, p = 0.47, within the noise)
@@ -273,7 +274,7 @@ class DrapeResult:
     moving_fraction: float
     history: list               # per frame: moving fraction
     anchors: np.ndarray         # (V,) bool: vertices in contact at the end (lagged friction)
-    seam_gap_closed: float = float("nan")  # cm: the largest seam gap when the closing phase ended (what weld_all welds)
+    seam_gap_closed: float = float("nan")  # cm: the largest seam gap when the closing phase ended (weld_all welds the vertex pairs among these rows)
 
     def summary(self) -> dict:
         d = {k: v for k, v in asdict(self).items() if k not in ("x", "history", "anchors")}
@@ -656,7 +657,8 @@ class ClothSolver:
     def run(self, x0=None, progress=False, callback=None) -> DrapeResult:
         """Simulate to static (or ``max_frames``); ``callback(frame, x)`` sees every frame
         (garment vertices). With ``weld_distance > 0`` stitched pairs within that distance are
-        welded into one vertex at the start and again when the seams have closed."""
+        welded into one vertex at the start and again when the seams have closed (with
+        ``weld_all``, then every stitched pair)."""
         from tqdm.auto import tqdm
 
         c, gm = self.cfg, self.gm
