@@ -100,7 +100,7 @@ class DrapeConfig:
     self_distance: float = 1.5  # cm: cloth-cloth repulsion between vertices > 2 rings apart (0: off)
     self_sided: bool = False   # cloth-cloth pairs are pushed apart along their separation at the step's start, so they cannot swap sides within a step. Off: on the first 179 GCD garments 135 vs 133 succeed (13 gained, 11 lost: chaos), self_intersection 25 vs 26
     weld_distance: float = 1.5  # cm: stitched pairs this close are welded (start, and when the seams have closed); 0: off
-    weld_all: bool = False     # when the seams have closed, weld every stitched vertex pair however far apart (GarmentCodeData welds them all before it simulates), not only those within weld_distance (weld_groups: except pairs that would collapse a triangle; rows ending inside an edge stay springs).
+    weld_all: bool = False     # when the seams have closed, weld every stitched vertex pair however far apart (GarmentCodeData welds them all before it simulates), not only those within weld_distance (weld_groups: except pairs that would collapse a triangle; rows ending inside an edge stay springs; needs weld_distance > 0).
                                # It changes 57 of the 200 generated garments (47/57 vs 42/57: 9 gained, 4 lost, p = 0.27; seams_open 8 -> 0) and 121 of the 357 GCD ones (first 47: 31/47 vs 32/47)
     reweld_every: int = 30     # frames: after the seams have closed, weld the pairs that came within weld_distance since (0: only once)
     prewrap: bool = True       # wrap the flat panels around the body first (sewnb.placement)
