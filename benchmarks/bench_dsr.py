@@ -14,7 +14,8 @@ garment. Later ``--json`` files override earlier ones sample by sample (a re-run
 replaces their rows). Reports that have ``self_edges_start`` (the cloth's self-crossings after the
 pre-wrap, before the first frame) also get the DSR per bin of it.
 
-``--baseline F`` (repeatable like ``--json``) compares the run with another one of the same samples,
+``--json`` and ``--baseline`` also take a ``drape --rows`` folder (``benchmarks/results/`` keeps
+measured runs that way). ``--baseline F`` (repeatable like ``--json``) compares the run with another one of the same samples,
 garment by garment: per family, how many succeed in both, only in the run (gained) or only in the
 baseline (lost), and the two-sided exact McNemar p-value (a sign test on the gained and lost). A drape
 is chaotic: a 1e-6 change of gravity flipped 4 of 60 GCD garments (2 each way; session 13), so a
@@ -56,10 +57,14 @@ def family_of(spec: Path) -> str:
 
 
 def read_reports(paths) -> dict:
-    """The flat results of ``drape --json`` files, later files overriding earlier ones."""
+    """The flat results of ``drape --json`` files, or of ``drape --rows`` folders (the per-sample rows,
+    as a run in progress or one kept in ``benchmarks/results/`` holds them), later ones overriding
+    earlier ones."""
+    from sewnb.commands.drape import flat_rows, read_rows
+
     res = {}
     for j in paths:
-        res.update(json.loads(Path(j).read_text()))
+        res.update(flat_rows(read_rows(j)) if Path(j).is_dir() else json.loads(Path(j).read_text()))
     return res
 
 
@@ -109,10 +114,10 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--data", required=True, help="the folder given to 'sewnb drape --data'")
     ap.add_argument("--json", required=True, action="append",
-                    help="the file given to 'sewnb drape --json' (repeatable: a run split in parts)")
+                    help="the file given to 'sewnb drape --json', or a '--rows' folder (repeatable: a run split in parts)")
     ap.add_argument("--out", default=None, help="also write the per-family numbers as flat JSON")
     ap.add_argument("--baseline", action="append", default=None,
-                    help="a 'sewnb drape --json' file of another run of the same samples (repeatable): "
+                    help="a 'sewnb drape --json' file or '--rows' folder of another run of the same samples (repeatable): "
                          "print the garments gained and lost against it")
     args = ap.parse_args(argv)
     from sewnb.commands.drape import find_specs

@@ -18,3 +18,16 @@ def module_cache(tmp_path_factory):
     mp.setenv("SEWNB_CACHE", str(tmp_path_factory.mktemp("cache")))
     yield
     mp.undo()
+
+
+@pytest.fixture
+def bench_dsr():
+    """``benchmarks/bench_dsr.py`` as a module (benchmarks/ is not a package)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_dsr.py"
+    spec = importlib.util.spec_from_file_location("bench_dsr", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod

@@ -412,6 +412,26 @@ def test_drape_command_resumes_from_the_rows_it_left(tmp_path, monkeypatch):
     assert main([*args[:6], "150", *args[7:]]) == 0 and len(calls) == 2  # --max-frames 150: another run
 
 
+def test_drape_rows_folder_resumes_without_meshes_and_reads_as_the_report(tmp_path, monkeypatch, bench_dsr):
+    """``--rows`` keeps the rows apart from the meshes: a run with only ``--rows`` writes no mesh, a
+    later one resumes from that folder, and ``bench_dsr`` reads the folder as the ``--json`` report."""
+    from sewnb.cli import main
+
+    tmp_path, out, rep = _drape_a_skirt_folder(tmp_path)
+    calls = []
+    real = dsr.drape_file
+    monkeypatch.setattr(dsr, "drape_file", lambda *a, **k: calls.append(a) or real(*a, **k))
+    args = ["drape", "--data", str(tmp_path / "data"), "--resolution", "4", "--max-frames", "200",
+            "--json", str(out), "--quiet"]
+    assert main(args + ["--rows", str(tmp_path / "out")]) == 0 and not calls  # the rows --out left
+    assert json.loads(out.read_text()) == rep
+    assert main(args + ["--rows", str(tmp_path / "rows")]) == 0 and len(calls) == 1
+    assert calls[0][3] is None  # drape_file got no mesh folder
+    assert sorted(p.name for p in (tmp_path / "rows").rglob("*") if p.is_file()) == ["skirt_drape.json"]
+    samples = {k: v for k, v in rep.items() if k.startswith("sample/")}
+    assert bench_dsr.read_reports([tmp_path / "out"]) == samples  # the rows of the run that wrote rep
+    assert main(args + ["--rows", str(tmp_path / "rows")]) == 0 and len(calls) == 1
+
 def test_self_repulsion_separates_layers_and_spares_mesh_neighbours():
     lo = rect("lo", 20, 20, T=(-10, 100.0, 10), R=(-90, 0, 0))
     hi = rect("hi", 20, 20, T=(-10, 100.6, 10), R=(-90, 0, 0))  # a layer 0.6 cm above

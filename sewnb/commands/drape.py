@@ -5,7 +5,10 @@ With ``--out``, each finished sample's report row is also written (atomically) n
 as ``<name>/<name>_drape.json`` with the full drape configuration and body it was draped with; a
 later run with the same configuration, body, drape code and ``--out`` reuses those rows instead of draping
 again (``--no-resume``: drape everything), so a killed run of hundreds of garments goes on where
-it stopped, and two processes can share a folder's samples."""
+it stopped, and two processes can share a folder's samples. ``--rows DIR`` keeps those rows in a
+folder of their own (without ``--out``, no meshes are written): small files that can be kept with
+the repository (``benchmarks/results/``), so that a later session resumes a run of hours, or pairs
+its own run with them (``benchmarks/bench_dsr.py --baseline``), without draping them again."""
 from __future__ import annotations
 
 
@@ -17,6 +20,9 @@ def register(sub):
     p = sub.add_parser("drape", help="drape a folder of GarmentCode specs; report the draping success rate")
     p.add_argument("--data", required=True, help="folder with rand_*/rand_*_specification.json (or *.json)")
     p.add_argument("--out", default=None, help="write <name>/<name>_sim.ply meshes here")
+    p.add_argument("--rows", default=None,
+                   help="save (and resume from) each sample's report row here instead of in --out; "
+                        "without --out, no meshes are written")
     p.add_argument("--workers", type=int, default=1, help="parallel processes")
     p.add_argument("--limit", type=int, default=None, help="only the first N patterns (sorted)")
     p.add_argument("--resolution", type=float, default=2.0, help="triangle size, cm")
@@ -30,7 +36,7 @@ def register(sub):
     p.add_argument("--body", default=None, help="mean_all (default), a measurements YAML or an OBJ body")
     p.add_argument("--quiet", action="store_true", help="print only the summary")
     p.add_argument("--no-resume", action="store_true",
-                   help="with --out: drape every sample again, ignoring the rows earlier runs left there")
+                   help="with --out or --rows: drape every sample again, ignoring the rows earlier runs left there")
     add_json_option(p)
     p.set_defaults(func=run)
 
@@ -62,16 +68,16 @@ def _work(job):
     from ..drape import DrapeConfig
     from ..dsr import drape_file
 
-    path, body_spec, cfg_kw, out, run_key = job
+    path, body_spec, cfg_kw, out, rows, run_key = job
     row = drape_file(path, load_body(body_spec), DrapeConfig(**cfg_kw), out)
-    if out is not None:
+    if rows is not None:
         import json
 
         from ..io_utils import atomic_write_json
 
         # numpy scalars as plain numbers; the row as it will be read back
         row = json.loads(json.dumps(row, default=lambda o: o.item() if hasattr(o, "item") else str(o)))
-        atomic_write_json(_row_path(out, row["name"]), {"run": run_key, "row": row})
+        atomic_write_json(_row_path(rows, row["name"]), {"run": run_key, "row": row})
     return row
 
 
@@ -114,6 +120,43 @@ def saved_row(out, spec, run_key: dict) -> dict | None:
     return saved.get("row") if isinstance(saved, dict) and saved.get("run") == run_key else None
 
 
+def table_row(r: dict) -> dict:
+    """A sample's row as the ``drape`` table prints it (``failures`` joined by commas, ``-`` for none)."""
+    return {"name": r["name"], "panels": r.get("panels", -1), "vertices": r.get("vertices", 0),
+            "frames": r.get("frames", 0), "seconds": r.get("seconds", 0.0),
+            "body_edges": r.get("body_edges", -1), "self_edges": r.get("self_edges", -1),
+            "self_edges_start": r.get("self_edges_start", -1),
+            "seam_gap": round(float(r.get("seam_gap_max", float("nan"))), 3),
+            "seam_gap_closed": round(float(r.get("seam_gap_closed", float("nan"))), 3),
+            "drop_cm": r.get("drop_cm", float("nan")), "contact": r.get("contact", float("nan")),
+            "failures": ",".join(r.get("failures", [])) or "-"}
+
+
+_PER_SAMPLE = ("failures", "seconds", "drop_cm", "contact", "body_edges", "self_edges", "self_edges_start",
+               "seam_gap", "seam_gap_closed", "frames")
+
+
+def flat_rows(rows) -> dict:
+    """The per-sample part of ``drape --json``: ``sample/<name>/<key>`` for the table's columns and
+    the body-crossing edges per region (what ``benchmarks/bench_dsr.py`` reads)."""
+    from ..dsr import REGIONS
+
+    out = {}
+    for r in rows:
+        t = table_row(r)
+        out.update({f"sample/{t['name']}/{k}": t[k] for k in _PER_SAMPLE})
+        out.update({f"sample/{r['name']}/body_edges_{g}": r[f"body_edges_{g}"] for g in REGIONS if f"body_edges_{g}" in r})
+    return out
+
+
+def read_rows(rows_dir) -> list[dict]:
+    """The rows a ``drape --rows`` (or ``--out``) folder holds, sorted by name, whatever they were draped with."""
+    import json
+    from pathlib import Path
+
+    return [json.loads(f.read_text())["row"] for f in sorted(Path(rows_dir).glob("*/*_drape.json"))]
+
+
 def run(args) -> int:
     import multiprocessing as mp
 
@@ -121,7 +164,7 @@ def run(args) -> int:
 
     from .. import config
     from ..body import load_body
-    from ..dsr import REGIONS, summarize
+    from ..dsr import summarize
     from ..report import emit
 
     config.setup(0, verbose=False)
@@ -153,12 +196,13 @@ def run(args) -> int:
         cfg_kw["weld_distance"] = args.weld_distance
     drape_body(["pant"], body, DrapeConfig(**cfg_kw)).grid(1.0)  # the body a garment with pants gets
     run_key = _run_key(args.body, cfg_kw)  # once: it reads the drape code's sources
+    rows_dir = args.rows if args.rows is not None else args.out
     done = {}
-    if args.out is not None and not args.no_resume:
-        done = {i: r for i, s in enumerate(specs) if (r := saved_row(args.out, s, run_key)) is not None}
+    if rows_dir is not None and not args.no_resume:
+        done = {i: r for i, s in enumerate(specs) if (r := saved_row(rows_dir, s, run_key)) is not None}
         if done:
-            print(f"resuming: {len(done)} of {len(specs)} samples were draped with this configuration in {args.out}")
-    jobs = [(str(s), args.body, cfg_kw, args.out, run_key) for i, s in enumerate(specs) if i not in done]
+            print(f"resuming: {len(done)} of {len(specs)} samples were draped with this configuration in {rows_dir}")
+    jobs = [(str(s), args.body, cfg_kw, args.out, rows_dir, run_key) for i, s in enumerate(specs) if i not in done]
     if args.workers > 1:
         with mp.get_context("spawn").Pool(args.workers) as pool:
             new = list(tqdm(pool.imap(_work, jobs), total=len(jobs), desc="drape"))
@@ -166,20 +210,10 @@ def run(args) -> int:
         new = [_work(j) for j in tqdm(jobs, desc="drape")]
     it = iter(new)
     rows = [done[i] if i in done else next(it) for i in range(len(specs))]
-    table = [{"name": r["name"], "panels": r.get("panels", -1), "vertices": r.get("vertices", 0),
-              "frames": r.get("frames", 0), "seconds": r.get("seconds", 0.0),
-              "body_edges": r.get("body_edges", -1), "self_edges": r.get("self_edges", -1),
-              "self_edges_start": r.get("self_edges_start", -1),
-              "seam_gap": round(float(r.get("seam_gap_max", float("nan"))), 3),
-              "seam_gap_closed": round(float(r.get("seam_gap_closed", float("nan"))), 3),
-              "drop_cm": r.get("drop_cm", float("nan")), "contact": r.get("contact", float("nan")),
-              "failures": ",".join(r.get("failures", [])) or "-"} for r in rows]
+    table = [table_row(r) for r in rows]
     s = summarize(rows)
     if not args.quiet:
         emit(table, title=f"drape: {args.data}")
     emit([{"metric": k, "value": v} for k, v in s.items()], title="draping success rate (DSR)",
-         json_path=args.json, key="metric",
-         extra={**{f"sample/{t['name']}/{k}": t[k] for t in table for k in ("failures", "seconds", "drop_cm", "contact", "body_edges", "self_edges", "self_edges_start",
-                                                                     "seam_gap", "seam_gap_closed", "frames")},
-                **{f"sample/{r['name']}/body_edges_{g}": r[f"body_edges_{g}"] for r in rows for g in REGIONS if f"body_edges_{g}" in r}})
+         json_path=args.json, key="metric", extra=flat_rows(rows))
     return 0
