@@ -10,6 +10,7 @@ from sewnb import body as B
 from sewnb import drape as D
 from sewnb import dsr
 from sewnb import panel_mesh as pm
+from sewnb.errors import ConfigError
 from sewnb.pattern import Edge, Panel, Pattern, Stitch
 
 FAR = B.SDFGrid(np.full((3, 3, 3), 100.0), np.array([-500.0, -500.0, -500.0]), 500.0)  # no body
@@ -431,6 +432,9 @@ def test_drape_rows_folder_resumes_without_meshes_and_reads_as_the_report(tmp_pa
     samples = {k: v for k, v in rep.items() if k.startswith("sample/")}
     assert bench_dsr.read_reports([tmp_path / "out"]) == samples  # the rows of the run that wrote rep
     assert main(args + ["--rows", str(tmp_path / "rows")]) == 0 and len(calls) == 1
+    (tmp_path / "rows" / "skirt" / "skirt_drape.json").write_text("{")  # cut short
+    with pytest.raises(ConfigError, match="skirt_drape.json"):
+        bench_dsr.read_reports([tmp_path / "rows"])
 
 def test_self_repulsion_separates_layers_and_spares_mesh_neighbours():
     lo = rect("lo", 20, 20, T=(-10, 100.0, 10), R=(-90, 0, 0))

@@ -150,11 +150,23 @@ def flat_rows(rows) -> dict:
 
 
 def read_rows(rows_dir) -> list[dict]:
-    """The rows a ``drape --rows`` (or ``--out``) folder holds, sorted by name, whatever they were draped with."""
+    """The rows a ``drape --rows`` (or ``--out``) folder holds, sorted by name, whatever they were
+    draped with; a file that is not such a row, or a folder with none, is a ConfigError naming it."""
     import json
     from pathlib import Path
 
-    return [json.loads(f.read_text())["row"] for f in sorted(Path(rows_dir).glob("*/*_drape.json"))]
+    from ..errors import ConfigError
+
+    files = sorted(Path(rows_dir).glob("*/*_drape.json"))
+    if not files:
+        raise ConfigError("no <name>/<name>_drape.json rows found", file=str(rows_dir))
+    rows = []
+    for f in files:
+        try:
+            rows.append(json.loads(f.read_text())["row"])
+        except (ValueError, KeyError, TypeError) as e:
+            raise ConfigError(f"not a drape row ({type(e).__name__}: {e})", file=str(f)) from e
+    return rows
 
 
 def run(args) -> int:
