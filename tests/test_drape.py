@@ -436,6 +436,7 @@ def test_drape_rows_folder_resumes_without_meshes_and_reads_as_the_report(tmp_pa
     with pytest.raises(ConfigError, match="skirt_drape.json"):
         bench_dsr.read_reports([tmp_path / "rows"])
 
+
 def test_self_repulsion_separates_layers_and_spares_mesh_neighbours():
     lo = rect("lo", 20, 20, T=(-10, 100.0, 10), R=(-90, 0, 0))
     hi = rect("hi", 20, 20, T=(-10, 100.6, 10), R=(-90, 0, 0))  # a layer 0.6 cm above

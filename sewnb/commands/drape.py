@@ -144,7 +144,7 @@ def flat_rows(rows) -> dict:
     out = {}
     for r in rows:
         t = table_row(r)
-        out.update({f"sample/{t['name']}/{k}": t[k] for k in _PER_SAMPLE})
+        out.update({f"sample/{r['name']}/{k}": t[k] for k in _PER_SAMPLE})
         out.update({f"sample/{r['name']}/body_edges_{g}": r[f"body_edges_{g}"] for g in REGIONS if f"body_edges_{g}" in r})
     return out
 
