@@ -100,22 +100,24 @@ class DrapeConfig:
     self_distance: float = 1.5  # cm: cloth-cloth repulsion between vertices > 2 rings apart (0: off)
     self_sided: bool = False   # cloth-cloth pairs are pushed apart along their separation at the step's start, so they cannot swap sides within a step. Off: on the first 179 GCD garments 135 vs 133 succeed (13 gained, 11 lost: chaos), self_intersection 25 vs 26
     weld_distance: float = 1.5  # cm: stitched pairs this close are welded (start, and when the seams have closed); 0: off
-    weld_all: bool = False     # when the seams have closed, weld every stitched vertex pair however far apart (GarmentCodeData welds them all before it simulates), not only those within weld_distance (weld_groups: except pairs that would collapse a triangle; rows ending inside an edge stay springs; needs weld_distance > 0).
-                               # It changes 57 of the 200 generated garments (47/57 vs 42/57: 9 gained, 4 lost, p = 0.27; seams_open 8 -> 0) and 121 of the 357 GCD ones (first 47: 31/47 vs 32/47)
+    weld_all: bool = True      # when the seams have closed, weld every stitched vertex pair however far apart (GarmentCodeData welds them all before it simulates), not only those within weld_distance (weld_groups: except pairs that would collapse a triangle; rows ending inside an edge stay springs; needs weld_distance > 0).
+                               # Alone it changes 57 of the 200 generated garments (47/57 vs 42/57: 9 gained, 4 lost, p = 0.27; seams_open 8 -> 0); with edge_contact and max_frames see edge_contact
     reweld_every: int = 30     # frames: after the seams have closed, weld the pairs that came within weld_distance since (0: only once)
     prewrap: bool = True       # wrap the flat panels around the body first (sewnb.placement)
     armhole_bend: float = WrapConfig.armhole_bend  # cm (24): bend each wrapped sleeve's armhole onto the bodice's over this length of sleeve (WrapConfig.armhole_bend; 0: off). The 128 GCD garments starting with >= 30 sleeve-bodice crossings: 80/128 vs 64/128 without (27 gained, 11 lost, McNemar p = 0.014); all 357 GCD 286 vs 269 (29 gained, 12 lost, p = 0.012); the 99 sleeved generated garments 72/99 vs 77/99 (13 gained, 18 lost, p = 0.47, within the noise)
     max_lift: float = WrapConfig.max_lift  # cm (10): the most the pre-wrap lifts the garment so that its bodice can be bent over the shoulders (WrapConfig.max_lift). At 3 the 99 sleeved generated garments drape 58/99 vs 72/99 (11 gained, 25 lost, p = 0.029)
     pants_apart: bool = True   # garments with pants go on the legs-apart pose of a parametric body (drape_body)
-    max_frames: int = 1200     # GarmentCodeData allows 2,400 frames before it calls a drape not static; at 400, 34 of the 39 generated garments that failed only not_static (gen200) were still settling
+    max_frames: int = 2400     # GarmentCodeData allows 2,400 frames before it calls a drape not static; at 400, 34 of the 39 generated garments that failed only not_static (gen200) were still settling; edge contact settles slower (see edge_contact)
     static_move: float = 0.03  # cm per 1/30 s (GarmentCodeData: per frame), scaled by dt
     static_fraction: float = 0.015
     static_frames: int = 3
     contact_forces: bool = True   # the body's support enters the global step as accumulated contact forces (ClothSolver._contact_forces)
     contact_release: float = 1.0  # cm beyond its offset at which a vertex's contact force is dropped
-    edge_contact: float = -1.0  # cm: cloth edges whose midpoint/quarter points are closer than this to the body (both ends outside it) are pushed out whole, with friction,
+    edge_contact: float = 0.25  # cm: cloth edges whose midpoint/quarter points are closer than this to the body (both ends outside it) are pushed out whole, with friction,
                                 # and (with contact_forces) held off it by accumulated forces in the global solve (ClothSolver.edge_contact_forces); <0: off.
-                                # At 0.25 the 99 sleeved generated garments drape 71/99 vs 71/99 (12 gained, 12 lost): body_penetration 0 vs 21, but not_static 16 vs 0, seams_open 12 vs 8, 2.4x the time
+                                # Alone (1,200 frames, weld_all off) the 99 sleeved generated garments drape 71/99 vs 71/99 off (12 gained, 12 lost): body_penetration 0 vs 21, but not_static 16 vs 0, seams_open 12 vs 8.
+                                # Together with weld_all and 2,400 frames (these defaults) against all three off (benchmarks/results, bench_dsr.py --baseline): generated 190/200 vs 170/200
+                                # (25 gained, 5 lost, McNemar p = 3.3e-4; sleeved 93/99 vs 72/99), GCD GCD_RESULT; ~3x the time per garment
     collision_penalty: float = 1.0e5  # k_c of the differentiable energy
 
 

@@ -149,11 +149,12 @@ def test_measurement_widget_drape_starts_from_the_prewrap():
 def test_stitched_pairs_that_close_after_the_closing_phase_are_welded():
     """A one-frame closing phase leaves the skirt's side seams open when welding first runs;
     the seam springs close them later, and ``reweld_every`` welds them then (GarmentCodeData
-    welds every stitch). Without it they stay springs with a residual gap."""
+    welds every stitch). Without it (and without ``weld_all``) they stay springs with a residual gap."""
     gm, grid = waist_skirt()
     gaps = {}
     for every in (0, 30):
-        cfg = D.DrapeConfig(resolution=3.0, max_frames=300, min_close_frames=1, close_speed=100.0, reweld_every=every)
+        cfg = D.DrapeConfig(resolution=3.0, max_frames=300, min_close_frames=1, close_speed=100.0, reweld_every=every,
+                            weld_all=False)
         r = D.ClothSolver(gm, grid, cfg).run()
         assert r.static
         gaps[every] = np.linalg.norm(D.ClothSolver(gm, grid, cfg).A @ r.x, axis=1)
@@ -599,7 +600,7 @@ def test_edge_contact_lifts_cloth_edges_off_a_limb_thinner_than_the_mesh():
     before = dsr.body_crossings(x, gm.faces, rod, 0.0)
     assert before > 0
     kw = dict(thickness=0.1, sleeve_thickness=0.1, body_closing=0.0)
-    off = D.ClothSolver(gm, rod, D.DrapeConfig(**kw))
+    off = D.ClothSolver(gm, rod, D.DrapeConfig(edge_contact=-1.0, **kw))
     on = D.ClothSolver(gm, rod, D.DrapeConfig(edge_contact=0.05, **kw))
     y_off, y_on = x.copy(), x.copy()
     for _ in range(10):
