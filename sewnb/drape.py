@@ -11,21 +11,21 @@ Cloth model (cm, g, s), rest shape = the 2D panels (:class:`sewnb.panel_mesh.Gar
 * seams: ``E_seam = k_seam sum_c |x_i - (1 - t) x_j - t x_k - g_c|^2`` where the target gap
   ``g_c`` shrinks to zero while the garment closes (GarmentCode-style sewing); stitched vertex
   pairs (t in {0, 1}) closer than ``weld_distance`` are welded into one simulated vertex at the
-  start and again when the closing ends (GarmentCodeData welds too), so closed seams cannot
-  reopen; rest shapes stay per triangle, so each side keeps its own panel geometry; seam rows
-  blocked by a shallow ridge of the body (a shoulder between the front and back strap) pass
-  through it while closing and are pushed out over it when closing ends
+  start, and all of them (``weld_all``) when the closing ends (GarmentCodeData welds too), so
+  closed seams cannot reopen; rest shapes stay per triangle, so each side keeps its own panel
+  geometry; seam rows blocked by a shallow ridge of the body (a shoulder between the front and
+  back strap) pass through it while closing and are pushed out over it when closing ends
   (:meth:`ClothSolver.shallow_seam_vertices`);
 * gravity, attachments (``lower_interface`` / ``strapless_top`` vertices held at their height
   by springs while the garment settles), body collision at a thickness ``eps`` against an SDF
   grid with Coulomb friction; the grid is the body *closed* by a ball of ``body_closing`` cm
   (:meth:`sewnb.body.SDFGrid.closed`: no vertex fits at ``eps`` from both walls of a narrower
   slit); vertices that start more than ``free_depth`` inside the body pass through it while the
-  seams close; garments with pants go on the legs-apart body (:func:`drape_body`); optionally
-  (``edge_contact``) edges too: an edge whose quarter or mid point comes within ``edge_contact``
-  of the body is held off it, by a projection with friction and by accumulated forces
-  (:meth:`ClothSolver.edge_contact`, :meth:`ClothSolver.edge_contact_forces`), since at 2 cm a
-  stretched edge spans a limb with both ends outside it (not a term of :class:`EnergyModel`);
+  seams close; garments with pants go on the legs-apart body (:func:`drape_body`); edges too
+  (``edge_contact``, on by default; < 0: off): an edge whose quarter or mid point comes within
+  ``edge_contact`` of the body is held off it, by a projection with friction and by accumulated
+  forces (:meth:`ClothSolver.edge_contact`, :meth:`ClothSolver.edge_contact_forces`), since at
+  2 cm a stretched edge spans a limb with both ends outside it (not a term of :class:`EnergyModel`);
 * cloth-cloth contact: vertices closer than ``self_distance`` that are more than two rings apart
   in the mesh (seams count as edges) are pushed apart (KD-tree pairs), before the body
   collision of every local/global iteration, so folds and layers do not pass through each other.
@@ -37,7 +37,8 @@ Solver: projective dynamics (Liu et al. 2013) with implicit Euler steps, ``subst
 of ``dt``: per step a few local (polar projections) / global (one prefactored sparse solve per
 axis) iterations, each followed by the collision projection ``x <- x + (eps - d) n`` with
 friction (frames are what the static test, damping, seam closing and the step cap count).
-Stitched pairs within ``weld_distance`` are welded at the start, when the seams have closed and
+Stitched pairs within ``weld_distance`` are welded at the start, every stitched pair when the seams
+have closed (``weld_all``; otherwise those within ``weld_distance``), and those that come within it
 every ``reweld_every`` frames after. Once the seams have closed the body's support also enters
 the global solves as per-vertex contact forces accumulated from the projections
 (:meth:`ClothSolver._contact_forces`), so it holds up the cloth that hangs from the contacts, and
@@ -100,22 +101,24 @@ class DrapeConfig:
     self_distance: float = 1.5  # cm: cloth-cloth repulsion between vertices > 2 rings apart (0: off)
     self_sided: bool = False   # cloth-cloth pairs are pushed apart along their separation at the step's start, so they cannot swap sides within a step. Off: on the first 179 GCD garments 135 vs 133 succeed (13 gained, 11 lost: chaos), self_intersection 25 vs 26
     weld_distance: float = 1.5  # cm: stitched pairs this close are welded (start, and when the seams have closed); 0: off
-    weld_all: bool = False     # when the seams have closed, weld every stitched vertex pair however far apart (GarmentCodeData welds them all before it simulates), not only those within weld_distance (weld_groups: except pairs that would collapse a triangle; rows ending inside an edge stay springs; needs weld_distance > 0).
-                               # It changes 57 of the 200 generated garments (47/57 vs 42/57: 9 gained, 4 lost, p = 0.27; seams_open 8 -> 0) and 121 of the 357 GCD ones (first 47: 31/47 vs 32/47)
+    weld_all: bool = True      # when the seams have closed, weld every stitched vertex pair however far apart (GarmentCodeData welds them all before it simulates), not only those within weld_distance (weld_groups: except pairs that would collapse a triangle; rows ending inside an edge stay springs; needs weld_distance > 0).
+                               # Alone it changes 57 of the 200 generated garments (47/57 vs 42/57: 9 gained, 4 lost, p = 0.27; seams_open 8 -> 0); with edge_contact and max_frames see edge_contact
     reweld_every: int = 30     # frames: after the seams have closed, weld the pairs that came within weld_distance since (0: only once)
     prewrap: bool = True       # wrap the flat panels around the body first (sewnb.placement)
     armhole_bend: float = WrapConfig.armhole_bend  # cm (24): bend each wrapped sleeve's armhole onto the bodice's over this length of sleeve (WrapConfig.armhole_bend; 0: off). The 128 GCD garments starting with >= 30 sleeve-bodice crossings: 80/128 vs 64/128 without (27 gained, 11 lost, McNemar p = 0.014); all 357 GCD 286 vs 269 (29 gained, 12 lost, p = 0.012); the 99 sleeved generated garments 72/99 vs 77/99 (13 gained, 18 lost, p = 0.47, within the noise)
     max_lift: float = WrapConfig.max_lift  # cm (10): the most the pre-wrap lifts the garment so that its bodice can be bent over the shoulders (WrapConfig.max_lift). At 3 the 99 sleeved generated garments drape 58/99 vs 72/99 (11 gained, 25 lost, p = 0.029)
     pants_apart: bool = True   # garments with pants go on the legs-apart pose of a parametric body (drape_body)
-    max_frames: int = 1200     # GarmentCodeData allows 2,400 frames before it calls a drape not static; at 400, 34 of the 39 generated garments that failed only not_static (gen200) were still settling
+    max_frames: int = 2400     # GarmentCodeData allows 2,400 frames before it calls a drape not static; at 400, 34 of the 39 generated garments that failed only not_static (gen200) were still settling; edge contact settles slower (see edge_contact)
     static_move: float = 0.03  # cm per 1/30 s (GarmentCodeData: per frame), scaled by dt
     static_fraction: float = 0.015
     static_frames: int = 3
     contact_forces: bool = True   # the body's support enters the global step as accumulated contact forces (ClothSolver._contact_forces)
     contact_release: float = 1.0  # cm beyond its offset at which a vertex's contact force is dropped
-    edge_contact: float = -1.0  # cm: cloth edges whose midpoint/quarter points are closer than this to the body (both ends outside it) are pushed out whole, with friction,
+    edge_contact: float = 0.25  # cm: cloth edges whose midpoint/quarter points are closer than this to the body (both ends outside it) are pushed out whole, with friction,
                                 # and (with contact_forces) held off it by accumulated forces in the global solve (ClothSolver.edge_contact_forces); <0: off.
-                                # At 0.25 the 99 sleeved generated garments drape 71/99 vs 71/99 (12 gained, 12 lost): body_penetration 0 vs 21, but not_static 16 vs 0, seams_open 12 vs 8, 2.4x the time
+                                # Alone (1,200 frames, weld_all off) the 99 sleeved generated garments drape 71/99 vs 71/99 off (12 gained, 12 lost): body_penetration 0 vs 21, but not_static 16 vs 0, seams_open 12 vs 8.
+                                # Together with weld_all and 2,400 frames (these defaults) against all three off (benchmarks/results, bench_dsr.py --baseline): generated 190/200 vs 170/200
+                                # (25 gained, 5 lost, McNemar p = 3.3e-4; sleeved 93/99 vs 72/99), GCD 299/357 vs 286/357 (totals, not paired: body_penetration 24 vs 55, seams_open 0 vs 7, not_static 37 vs 6); ~3x the time per garment
     collision_penalty: float = 1.0e5  # k_c of the differentiable energy
 
 
