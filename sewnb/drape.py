@@ -118,7 +118,7 @@ class DrapeConfig:
                                 # and (with contact_forces) held off it by accumulated forces in the global solve (ClothSolver.edge_contact_forces); <0: off.
                                 # Alone (1,200 frames, weld_all off) the 99 sleeved generated garments drape 71/99 vs 71/99 off (12 gained, 12 lost): body_penetration 0 vs 21, but not_static 16 vs 0, seams_open 12 vs 8.
                                 # Together with weld_all and 2,400 frames (these defaults) against all three off (benchmarks/results, bench_dsr.py --baseline): generated 190/200 vs 170/200
-                                # (25 gained, 5 lost, McNemar p = 3.3e-4; sleeved 93/99 vs 72/99), GCD 299/357 vs 286/357 (26 gained, 13 lost, p = 0.053; body_penetration 24 vs 55, seams_open 0 vs 7, not_static 37 vs 6); ~3x the time per garment
+                                # (25 gained, 5 lost, McNemar p = 3.3e-4; sleeved 93/99 vs 72/99), GCD 299/357 vs 286/357 (26 gained, 13 lost, p = 0.053; body_penetration 24 vs 55, seams_open 0 vs 7, not_static 37 vs 6); 2-3x the time per garment (medians: sleeved generated 89 vs 27 s, GCD 18.6 vs 10.3 s)
     collision_penalty: float = 1.0e5  # k_c of the differentiable energy
 
 
