@@ -13,13 +13,13 @@ import time
 import numpy as np
 
 import sewnb
-from sewnb import body as B
-from sewnb.config import shared_data_dir
-from sewnb.drape import DrapeConfig, place_and_drape
-from sewnb.dsr import Thresholds, check
-from sewnb.panel_mesh import garment_mesh
-from sewnb.render import render
-from sewnb.report import emit
+from sewnb.sim import body as B
+from sewnb.core.config import shared_data_dir
+from sewnb.sim.drape import DrapeConfig, place_and_drape
+from sewnb.sim.dsr import Thresholds, check
+from sewnb.sim.panel_mesh import garment_mesh
+from sewnb.sim.render import render
+from sewnb.core.report import emit
 
 
 def ten_panel_spec():

@@ -9,7 +9,7 @@ pants panels -> ``pants`` (``jumpsuit`` with a bodice), a bodice (``*torso``) wi
 ``dress``, a bodice alone -> ``top``, otherwise ``skirt``. Prints samples, successes and the
 count of each failure kind per family (a sample may fail several ways), each body-penetration
 failure under the body region holding most of its crossing edges (``pen_<region>``, by
-``sewnb.dsr.main_region`` as ``sewnb.dsr.summarize`` files them), and the median seconds per
+``sewnb.sim.dsr.main_region`` as ``sewnb.sim.dsr.summarize`` files them), and the median seconds per
 garment. Later ``--json`` files override earlier ones sample by sample (a re-run of some samples
 replaces their rows). Reports that have ``self_edges_start`` (the cloth's self-crossings after the
 pre-wrap, before the first frame) also get the DSR per bin of it.
@@ -31,8 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sewnb.dsr import KINDS, REGIONS, main_region
-from sewnb.report import emit
+from sewnb.sim.dsr import KINDS, REGIONS, main_region
+from sewnb.core.report import emit
 
 
 def family_of(spec: Path) -> str:

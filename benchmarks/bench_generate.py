@@ -41,7 +41,7 @@ def main(argv=None) -> int:
 
     from tqdm.auto import tqdm
 
-    from sewnb.report import emit
+    from sewnb.core.report import emit
 
     jobs = [(args.seed, i, args.random_bodies) for i in range(args.n)]
     t0 = time.perf_counter()

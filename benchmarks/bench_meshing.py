@@ -6,7 +6,7 @@ default grid), with the exact field and with a decoder of the tutorial VAE's siz
 
 The MLP rows use the tutorial preset's FiLM decoder with random weights, added to a circle SDF
 so the zero level is one closed loop of realistic length (timing does not depend on training);
-with ``--checkpoint NAME`` a trained VAE from ``sewnb.checkpoints`` decodes the encoder's latents of
+with ``--checkpoint NAME`` a trained VAE from ``sewnb.learn.checkpoints`` decodes the encoder's latents of
 the first real GCD panels (random ones if shared/data is absent).
 ``--recovery`` meshes every panel of ``shared/data/gcd_samples`` with the exact field and counts
 vertices recovered by UDF descent + DBSCAN (within 1e-4 normalized units) and the loop IoU, then
@@ -22,18 +22,19 @@ import numpy as np
 import torch
 
 import sewnb
-from sewnb import fields as F
-from sewnb import meshing as M
-from sewnb.report import emit
-from sewnb.vae_eval import MESH_DEFAULTS
+from sewnb.implicit import fields as F
+from sewnb.implicit import meshing as M
+from sewnb.core.report import emit
+from sewnb.implicit.evaluate import MESH_DEFAULTS
 
 
 def mlp_field(batch: int, checkpoint: str | None):
     from sewnb.models.vae import PanelVAE, build_vae
-    from sewnb.vae_train import preset_config
+    from sewnb.implicit.train import preset_config
 
     if checkpoint:
-        from sewnb import checkpoints, vae_eval, vae_train
+        from sewnb.learn import checkpoints
+        from sewnb.implicit import evaluate as vae_eval, train as vae_train
 
         vae, info = checkpoints.load(checkpoint, build_vae)
         files = spec_files()
@@ -58,7 +59,7 @@ def mlp_field(batch: int, checkpoint: str | None):
 
 
 def spec_files() -> list:
-    root = sewnb.config.shared_data_dir()
+    root = sewnb.core.config.shared_data_dir()
     if root is None or not (root / "gcd_samples").is_dir():
         return []
     return sorted((root / "gcd_samples").glob("*/*_specification.json"))

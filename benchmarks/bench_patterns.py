@@ -23,9 +23,9 @@ def main(argv=None) -> int:
 
     from tqdm import tqdm
 
-    from sewnb.config import shared_data_dir
+    from sewnb.core.config import shared_data_dir
     from sewnb.pattern import load_pattern, save_pattern
-    from sewnb.report import emit
+    from sewnb.core.report import emit
 
     folders = [Path(f) for f in args.folders]
     if not folders:

@@ -114,10 +114,10 @@ def main(argv=None) -> int:
     from scipy.spatial.transform import Rotation
 
     from sewnb.commands.validate import find_specs
-    from sewnb.config import shared_data_dir
+    from sewnb.core.config import shared_data_dir
     from sewnb.pattern import load_pattern, save_pattern
     from sewnb.pattern.geometry import curve_points
-    from sewnb.report import emit
+    from sewnb.core.report import emit
 
     paths = args.paths
     if not paths:

@@ -6,7 +6,7 @@
 Each ``--variant NAME=KEY=VALUE[,KEY=VALUE...]`` overrides keys of the preset (``section.key``; the
 value is parsed as JSON, else kept as a string); ``NAME=`` is the preset itself. Every variant trains
 for ``--steps`` on the folder's train split (same seed, same data order), then its decoder is meshed
-with :data:`sewnb.vae_eval.MESH_DEFAULTS` on the first ``--n`` panels of the **validation** split
+with :data:`sewnb.implicit.evaluate.MESH_DEFAULTS` on the first ``--n`` panels of the **validation** split
 (never test, never real GCD). Prints val loss, IoU, Chamfer, edge-count accuracy, endpoint error and
 the training wall time per variant; run variants in separate processes to use both cores.
 """
@@ -17,8 +17,8 @@ import json
 import time
 
 import sewnb
-from sewnb import vae_eval, vae_train
-from sewnb.report import emit
+from sewnb.implicit import evaluate as vae_eval, train as vae_train
+from sewnb.core.report import emit
 
 
 def parse_variant(text: str) -> tuple[str, dict]:

@@ -3,7 +3,7 @@
     SEWNB_THREADS=1 .venv/bin/python -m sewnb drape --data DIR --out OUT --json run.json
     .venv/bin/python benchmarks/recount_crossings.py --data DIR --out OUT --json run.json [--points 41]
 
-``sewnb.dsr.crossing_edges`` looks at 5 points of each edge (ends, quarter points, midpoint): 0.5 cm
+``sewnb.sim.dsr.crossing_edges`` looks at 5 points of each edge (ends, quarter points, midpoint): 0.5 cm
 apart on a 2 cm edge, but 2.5 cm apart on one stretched to 10 cm, and an option that pushes exactly
 those points out of the body (``DrapeConfig.edge_contact``) could pass the check with the edge
 still cutting through a limb between them. This reads each ``OUT/<name>/<name>_sim.ply`` (the
@@ -24,11 +24,11 @@ import numpy as np
 def main(argv=None):
     import trimesh
 
-    from sewnb.body import load_body
-    from sewnb.drape import DrapeConfig, drape_body
-    from sewnb.dsr import Thresholds, crossing_edges, sample_name
+    from sewnb.sim.body import load_body
+    from sewnb.sim.drape import DrapeConfig, drape_body
+    from sewnb.sim.dsr import Thresholds, crossing_edges, sample_name
     from sewnb.pattern import load_pattern
-    from sewnb.report import emit
+    from sewnb.core.report import emit
     from sewnb.commands.drape import find_specs
 
     ap = argparse.ArgumentParser()

@@ -4,11 +4,11 @@
         [--checkpoint vae_tutorial] [--n 64] [--grid '{"eps": [0.05, 0.06], "ridge_tol": [null, 0.01]}']
 
 A learned d_p has rounded minima (min d_p > 0), so the exact-field defaults of
-:func:`sewnb.meshing.extract_meshes` (``eps = 0.03``, ``converge_tol = eps / 4``) find few endpoints.
+:func:`sewnb.implicit.meshing.extract_meshes` (``eps = 0.03``, ``converge_tol = eps / 4``) find few endpoints.
 This script meshes the first ``--n`` panels of the folder's **validation** split (never the test
 split, never real GCD) for every combination of the grid and prints IoU, edge-count accuracy, the
 fraction of panels with too many / too few edges and the median endpoint error. The chosen row
-becomes :data:`sewnb.vae_eval.MESH_DEFAULTS` (which the grid starts from).
+becomes :data:`sewnb.implicit.evaluate.MESH_DEFAULTS` (which the grid starts from).
 """
 from __future__ import annotations
 
@@ -19,8 +19,8 @@ import json
 import numpy as np
 
 import sewnb
-from sewnb import vae_eval, vae_train
-from sewnb.report import emit
+from sewnb.implicit import evaluate as vae_eval, train as vae_train
+from sewnb.core.report import emit
 
 DEFAULT_GRID = {"n_descent": [3, 6], "converge_tol": [0.03, 0.04, 0.05], "ridge_tol": [None, 0.005, 0.01]}
 

@@ -11,7 +11,7 @@ import importlib
 import pkgutil
 import sys
 
-from .errors import SewnbError
+from .core.errors import SewnbError
 
 
 def build_parser() -> argparse.ArgumentParser:

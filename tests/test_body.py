@@ -4,8 +4,8 @@ import pytest
 import torch
 
 import sewnb
-from sewnb import body as B
-from sewnb.errors import ConfigError
+from sewnb.sim import body as B
+from sewnb.core.errors import ConfigError
 
 
 pytestmark = pytest.mark.usefixtures("module_cache")

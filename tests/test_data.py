@@ -3,9 +3,9 @@ import json
 
 import pytest
 
-from sewnb import config
-from sewnb.data import GCDDataset, read_split
-from sewnb.errors import SewnbError
+from sewnb.core import config
+from sewnb.learn.data import GCDDataset, read_split
+from sewnb.core.errors import SewnbError
 from sewnb.pattern import save_pattern
 from sewnb.garments import generate_garment
 
@@ -38,7 +38,7 @@ def test_reads_layout_and_splits(folder):
 def test_fingerprint_tracks_the_garments_not_the_location(folder, tmp_path):
     import shutil
 
-    from sewnb.data import fingerprint
+    from sewnb.learn.data import fingerprint
 
     root, ids = folder
     copy = tmp_path / "copy"

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 import torch
 
-from sewnb import body as B
-from sewnb import drape as D
-from sewnb import dsr
-from sewnb import panel_mesh as pm
-from sewnb.errors import ConfigError
+from sewnb.sim import body as B
+from sewnb.sim import drape as D
+from sewnb.sim import dsr
+from sewnb.sim import panel_mesh as pm
+from sewnb.core.errors import ConfigError
 from sewnb.pattern import Edge, Panel, Pattern, Stitch
 
 FAR = B.SDFGrid(np.full((3, 3, 3), 100.0), np.array([-500.0, -500.0, -500.0]), 500.0)  # no body
@@ -137,7 +137,7 @@ def test_drape_on_body_reports_no_penetration():
 def test_measurement_widget_drape_starts_from_the_prewrap():
     """The notebook's re-drape (drape_demo.drape_on_body) places the garment as the DSR does:
     pre-wrapped round the body, not at the pattern's flat 3D placement."""
-    from sewnb import drape_demo as dd
+    from sewnb.widgets import drape as dd
 
     pattern = dd.demo_skirt()
     body, gm, res, row = dd.drape_on_body(pattern, {"waist": 90.0}, resolution=6.0, grid_spacing=2.0)
@@ -244,7 +244,7 @@ def test_body_regions_name_where_the_cloth_crosses_the_body():
     """Points by the mean_all arm joints: under the shoulder joint is the armpit, over it the
     shoulder, along the arm (either side) the arm, below the crotch the legs, else the torso;
     the summary files a penetration failure under the region holding most of its crossings."""
-    from sewnb.placement import BodySections, arm_chain
+    from sewnb.sim.placement import BodySections, arm_chain
 
     body = B.load_body()
     arm = arm_chain(body)
@@ -357,7 +357,7 @@ def test_implicit_gradient_matches_finite_differences(compression):
 
 
 def test_drape_file_on_a_real_garment(tmp_path):
-    from sewnb.config import shared_data_dir
+    from sewnb.core.config import shared_data_dir
 
     d = shared_data_dir()
     if d is None:

@@ -6,8 +6,8 @@ import pytest
 import torch
 from shapely.geometry import Point, Polygon
 
-from sewnb import fields as F
-from sewnb.errors import ConfigError
+from sewnb.implicit import fields as F
+from sewnb.core.errors import ConfigError
 
 
 def random_polygon(rng, n):
@@ -164,7 +164,7 @@ def test_fields_widget_reacts_to_controls():
     import matplotlib
 
     matplotlib.use("Agg")
-    from sewnb.widgets_fields import fields_widget
+    from sewnb.widgets.fields import fields_widget
 
     from sewnb.pattern import Edge, Panel
 

@@ -8,10 +8,10 @@ import pytest
 import torch
 
 import sewnb
-from sewnb import config
-from sewnb.errors import ConfigError, PatternError
-from sewnb.io_utils import atomic_open, atomic_write_json
-from sewnb.report import emit, flatten, format_table
+from sewnb.core import config
+from sewnb.core.errors import ConfigError, PatternError
+from sewnb.core.fileio import atomic_open, atomic_write_json
+from sewnb.core.report import emit, flatten, format_table
 
 
 def test_setup_seeds_everything_and_reports(monkeypatch, capsys):

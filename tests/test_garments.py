@@ -5,9 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from sewnb.errors import ConfigError
-from sewnb.garments import (FAMILIES, default_design, generate_garment, load_design, mean_body,
-                            sample_body, sample_design, sample_garment, save_design)
+from sewnb.core.errors import ConfigError
+from sewnb.garments import FAMILIES, default_design, generate_garment, load_design, mean_body, sample_body, sample_design, sample_garment, save_design
 from sewnb.garments.builder import split_curve
 from sewnb.garments.checks import garment_problems, stitch_table
 from sewnb.garments.skirts import gore_angles
@@ -155,8 +154,8 @@ def test_split_curve_traces_the_same_curve(kind, params):
 def test_checks_agree_with_real_garmentcode():
     """The seam checks pass GarmentCode's own patterns: loop direction on every panel, the
     orientation on almost every stitch (its short back-sleeve pieces are placed loosely)."""
-    from sewnb import config
-    from sewnb.data import GCDDataset
+    from sewnb.core import config
+    from sewnb.learn.data import GCDDataset
     from sewnb.garments.checks import loop_direction_problems
 
     shared = config.shared_data_dir()
@@ -193,7 +192,7 @@ def test_bad_design_and_body_files_name_the_file(tmp_path):
     body.write_text("body:\n  height: tall\n")
     with pytest.raises(ConfigError, match="x_body_measurements.yaml"):
         load_body(body)
-    from sewnb import config
+    from sewnb.core import config
 
     shared = config.shared_data_dir()
     if shared is not None:  # the embedded mean_all equals GarmentCode's file, derived keys included

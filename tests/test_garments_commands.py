@@ -4,10 +4,10 @@ import json
 
 import pytest
 
-from sewnb import config
+from sewnb.core import config
 from sewnb.cli import main
 from sewnb.commands.generate import generate
-from sewnb.data import GCDDataset
+from sewnb.learn.data import GCDDataset
 from sewnb.garments.stats import garment_type
 
 

@@ -5,7 +5,7 @@ matplotlib.use("Agg")
 
 import numpy as np
 
-from sewnb.garments.widget import garment_for, garment_widget
+from sewnb.widgets.garment import garment_for, garment_widget
 
 
 def test_garment_for_overrides_design():

@@ -4,10 +4,10 @@ import pytest
 import torch
 from shapely.geometry import Polygon
 
-from sewnb import config
-from sewnb import fields as F
-from sewnb import meshing as M
-from sewnb.edge_fit import curve_error, fit_edge
+from sewnb.core import config
+from sewnb.implicit import fields as F
+from sewnb.implicit import meshing as M
+from sewnb.implicit.edge_fit import curve_error, fit_edge
 from sewnb.pattern import geometry as G
 
 
@@ -63,7 +63,7 @@ def test_rows_packing_meshes_like_one_padded_row_per_panel(monkeypatch):
 
 
 def test_grid_weld_pairs_are_the_kdtree_pairs():
-    from sewnb.spatial import kdtree
+    from sewnb.core.spatial import kdtree
 
     rng = np.random.default_rng(2)
     V, _ = M.grid_mesh(20)
@@ -171,7 +171,7 @@ def test_fit_edge_recovers_garmentcode_edges(kind, params):
 
 # ----------------------------------------------------------------------------- Eq. 7
 def TinyDecoder():
-    from sewnb.widgets_fields import small_decoder
+    from sewnb.widgets.fields import small_decoder
 
     return small_decoder(4, seed=0)
 
@@ -222,7 +222,7 @@ def test_meshing_widget_reacts_to_controls():
     import matplotlib
 
     matplotlib.use("Agg")
-    from sewnb.widgets_fields import meshing_widget
+    from sewnb.widgets.fields import meshing_widget
 
     widget, ctl = meshing_widget({"demo": F.demo_panel()})
     assert ctl.stages["mesh"].n_edges == 5 and ctl.redraws == 1

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from sewnb import metrics as M
+from sewnb.pattern import metrics as M
 
 
 def square(side=10.0, x0=0.0, y0=0.0):

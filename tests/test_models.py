@@ -8,7 +8,7 @@ import sewnb
 from sewnb.models import PanelVAE, PointTransformerEncoder, PointTransformerLayer, VAEConfig, build_vae
 from sewnb.models import farthest_point_sample, knn
 from sewnb.models.vae import fourier_features, kl_divergence
-from sewnb.errors import ConfigError
+from sewnb.core.errors import ConfigError
 
 @pytest.fixture(autouse=True)
 def _setup():

@@ -6,7 +6,7 @@ import re
 
 import pytest
 
-from sewnb.tour import NOTEBOOKS, notebooks_dir
+from sewnb.widgets.tour import NOTEBOOKS, notebooks_dir
 
 FILES = sorted(notebooks_dir().glob("*.ipynb"))
 NAME_RE = re.compile(r"^(\d\d)_[a-z0-9]+(_[a-z0-9]+)*\.ipynb$")
@@ -30,7 +30,7 @@ def test_every_notebook_file_is_named_and_in_the_map():
     names = {e.filename for e in NOTEBOOKS}
     for f in FILES:
         assert NAME_RE.match(f.name), f"{f.name}: name must be NN_slug.ipynb"
-        assert f.name in names, f"{f.name} is not in sewnb.tour.NOTEBOOKS"
+        assert f.name in names, f"{f.name} is not in sewnb.widgets.tour.NOTEBOOKS"
 
 
 def test_notebook_numbers_are_unique_and_the_tour_exists():

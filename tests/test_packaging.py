@@ -4,7 +4,7 @@ import tomllib
 
 import yaml
 
-from sewnb.config import REPO_DIR
+from sewnb.core.config import REPO_DIR
 
 
 def test_environment_yml_installs_the_package_with_its_extras():

@@ -3,7 +3,7 @@ set of sewn 3D point pairs and every placed boundary stay the same."""
 import numpy as np
 import pytest
 
-from sewnb.config import shared_data_dir
+from sewnb.core.config import shared_data_dir
 from sewnb.pattern import Stitch, load_pattern, pattern_from_dict, pattern_to_dict
 from sewnb.pattern.canonical import canonicalize, start_index
 from sewnb.pattern.examples import example_pattern

@@ -5,7 +5,7 @@ import shutil
 import pytest
 
 from sewnb.cli import main
-from sewnb.config import shared_data_dir
+from sewnb.core.config import shared_data_dir
 from sewnb.pattern import pattern_to_dict, save_pattern
 from sewnb.pattern.examples import example_pattern
 

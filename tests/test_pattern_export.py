@@ -12,12 +12,11 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 import trimesh  # noqa: E402
 
-from sewnb.config import shared_data_dir  # noqa: E402
-from sewnb.errors import ConfigError  # noqa: E402
+from sewnb.core.config import shared_data_dir  # noqa: E402
+from sewnb.core.errors import ConfigError  # noqa: E402
 from sewnb.pattern import load_pattern  # noqa: E402
 from sewnb.pattern.examples import example_pattern  # noqa: E402
-from sewnb.pattern.export import (layout_2d, plot_pattern_2d, plot_pattern_3d, save_mesh, to_svg,  # noqa: E402
-                                  to_trimesh)
+from sewnb.pattern.export import layout_2d, plot_pattern_2d, plot_pattern_3d, save_mesh, to_svg, to_trimesh
 
 NS = {"s": "http://www.w3.org/2000/svg"}
 

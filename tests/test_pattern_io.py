@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sewnb.config import shared_data_dir
-from sewnb.errors import PatternError
+from sewnb.core.config import shared_data_dir
+from sewnb.core.errors import PatternError
 from sewnb.pattern import load_pattern, pattern_from_dict, pattern_to_dict, save_pattern
 from sewnb.pattern.examples import example_pattern
 

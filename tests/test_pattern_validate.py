@@ -10,8 +10,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sewnb.config import shared_data_dir
-from sewnb.errors import PatternError, SewnbError
+from sewnb.core.config import shared_data_dir
+from sewnb.core.errors import PatternError, SewnbError
 from sewnb.pattern import Stitch, load_pattern, pattern_to_dict, save_pattern, validate_file
 from sewnb.pattern.examples import example_pattern
 

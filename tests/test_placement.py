@@ -1,11 +1,11 @@
-"""Pre-wrapping panels around the body (sewnb.placement) and seam welding in the drape."""
+"""Pre-wrapping panels around the body (sewnb.sim.placement) and seam welding in the drape."""
 import numpy as np
 import pytest
 
-from sewnb import body as B
-from sewnb import drape as D
-from sewnb import panel_mesh as pm
-from sewnb import placement as P
+from sewnb.sim import body as B
+from sewnb.sim import drape as D
+from sewnb.sim import panel_mesh as pm
+from sewnb.sim import placement as P
 from sewnb.pattern import Edge, Panel, Pattern, Stitch
 
 FAR = B.SDFGrid(np.full((3, 3, 3), 100.0), np.array([-500.0, -500.0, -500.0]), 500.0)  # no body
@@ -172,8 +172,8 @@ def test_sleeve_halves_are_centred_on_the_arm(grid):
     wrapped as placed, front and back halves both went under the arm and crossed (706 cloth
     edges through a triangle); centred on the axis first, each covers its own side (26 left,
     where the two halves meet at the cap)."""
-    from sewnb.config import shared_data_dir
-    from sewnb.dsr import self_intersections
+    from sewnb.core.config import shared_data_dir
+    from sewnb.sim.dsr import self_intersections
     from sewnb.pattern import load_pattern
 
     d = shared_data_dir()
@@ -202,7 +202,7 @@ def test_a_cuff_smaller_than_the_arm_is_stretched_round_it(grid):
     arm (girth + margin, ~40 cm): wrapped at arc length, their side seams start open across the arm
     (7.5 cm; the closing then dragged them through it: 5x stretched edges, 21 crossing edges); with
     ``fill_tight`` they go all round, stretched evenly by at most that factor."""
-    from sewnb.config import shared_data_dir
+    from sewnb.core.config import shared_data_dir
     from sewnb.pattern import load_pattern
 
     d = shared_data_dir()
@@ -231,7 +231,7 @@ def test_shoulder_bend_keeps_a_low_hinged_back_bodice_outside_the_body(grid, mon
     """A GCD dress whose back bodice the shoulder bend hinged low: its quarter ellipse ran into
     the upper back (240 vertices more than 1.5 cm inside the body); ``_clear_along`` moves bent
     vertices out along the panel's side, so none starts deeper than the grid's interpolation."""
-    from sewnb.config import shared_data_dir
+    from sewnb.core.config import shared_data_dir
     from sewnb.pattern import load_pattern
 
     d = shared_data_dir()

@@ -1,4 +1,4 @@
-"""sewnb.spatial.kdtree survives flush-to-zero, where a plain scipy cKDTree build crashes."""
+"""sewnb.core.spatial.kdtree survives flush-to-zero, where a plain scipy cKDTree build crashes."""
 import subprocess
 import sys
 import textwrap
@@ -8,7 +8,7 @@ import numpy as np
 SCRIPT = textwrap.dedent("""
     import numpy as np, sewnb
     sewnb.setup(0, verbose=False)
-    from sewnb.metrics import resample_closed
+    from sewnb.pattern.metrics import resample_closed
     pts = resample_closed(np.array([[0, 0], [10, 0], [10, 10], [0, 10.0]]), spacing=0.25)
     {build}
     d, _ = tree.query(pts + 0.01)
@@ -21,7 +21,7 @@ def run(build):
 
 
 def test_kdtree_builds_and_queries_under_flush_to_zero():
-    r = run("from sewnb.spatial import kdtree; tree = kdtree(pts)")
+    r = run("from sewnb.core.spatial import kdtree; tree = kdtree(pts)")
     assert r.returncode == 0, r.stderr[-2000:]
     assert float(r.stdout.split()[-1]) == np.round(np.hypot(0.01, 0.01), 6)
 
@@ -30,9 +30,9 @@ def test_flush_to_zero_is_restored_after_a_build():
     import torch
 
     import sewnb
-    from sewnb.spatial import kdtree
+    from sewnb.core.spatial import kdtree
 
-    from sewnb.config import flush_denormal_on
+    from sewnb.core.config import flush_denormal_on
 
     sewnb.setup(0, verbose=False)
     kdtree(np.random.default_rng(0).random((50, 2)))

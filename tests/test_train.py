@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import torch
 
-from sewnb.errors import CheckpointError, ConfigError
-from sewnb.train import TrainConfig, Trainer
+from sewnb.core.errors import CheckpointError, ConfigError
+from sewnb.learn.trainer import TrainConfig, Trainer
 
 WORKER = Path(__file__).parent / "helpers" / "train_worker.py"
 

@@ -7,7 +7,8 @@ import pytest
 import torch
 
 import sewnb
-from sewnb import checkpoints, fields, vae_eval, vae_train
+from sewnb.learn import checkpoints
+from sewnb.implicit import fields, evaluate as vae_eval, train as vae_train
 from sewnb.models import build_vae
 from sewnb.pattern import Edge, Panel, Pattern, Stitch, save_pattern
 
@@ -114,7 +115,7 @@ def test_encoder_udf_input_shows_a_vertex_that_positions_hide():
     assert near.any() and (b[near, 2] < 0.1).all() and (a[near, 2] > 0.2).all()
     model = build_vae(cfg)
     assert model.encode(torch.as_tensor(b[None], dtype=torch.float32))[0].shape == (1, TINY["z_dim"])
-    with pytest.raises(sewnb.errors.ConfigError, match="3 numbers per boundary point"):
+    with pytest.raises(sewnb.core.errors.ConfigError, match="3 numbers per boundary point"):
         model.encode(torch.as_tensor(b[None, :, :2], dtype=torch.float32))
 
 

@@ -44,7 +44,7 @@ def register(sub):
 def find_specs(data):
     from pathlib import Path
 
-    from ..errors import ConfigError
+    from ..core.errors import ConfigError
 
     d = Path(data)
     if d.is_file():
@@ -64,16 +64,16 @@ def _work(job):
     import torch
 
     torch.set_num_threads(1)
-    from ..body import load_body
-    from ..drape import DrapeConfig
-    from ..dsr import drape_file
+    from ..sim.body import load_body
+    from ..sim.drape import DrapeConfig
+    from ..sim.dsr import drape_file
 
     path, body_spec, cfg_kw, out, rows, run_key = job
     row = drape_file(path, load_body(body_spec), DrapeConfig(**cfg_kw), out)
     if rows is not None:
         import json
 
-        from ..io_utils import atomic_write_json
+        from ..core.fileio import atomic_write_json
 
         # numpy scalars as plain numbers; the row as it will be read back
         row = json.loads(json.dumps(row, default=lambda o: o.item() if hasattr(o, "item") else str(o)))
@@ -99,9 +99,9 @@ def _run_key(body_spec, cfg_kw) -> dict:
     from dataclasses import asdict
     from pathlib import Path
 
-    from ..drape import DrapeConfig
+    from ..sim.drape import DrapeConfig
 
-    root = Path(__file__).resolve().parent.parent
+    root = Path(__file__).resolve().parents[1] / "sim"
     code = hashlib.sha256(b"".join((root / f).read_bytes() for f in _CODE)).hexdigest()
     return json.loads(json.dumps({"body": body_spec or "mean_all", "config": asdict(DrapeConfig(**cfg_kw)), "code": code}))
 
@@ -110,7 +110,7 @@ def saved_row(out, spec, run_key: dict) -> dict | None:
     """The row an earlier run with the same ``run_key`` (:func:`_run_key`) wrote for ``spec``, if any."""
     import json
 
-    from ..dsr import sample_name
+    from ..sim.dsr import sample_name
 
     f = _row_path(out, sample_name(spec))
     try:
@@ -139,7 +139,7 @@ _PER_SAMPLE = ("failures", "seconds", "drop_cm", "contact", "body_edges", "self_
 def flat_rows(rows) -> dict:
     """The per-sample part of ``drape --json``: ``sample/<name>/<key>`` for the table's columns and
     the body-crossing edges per region (what ``benchmarks/bench_dsr.py`` reads)."""
-    from ..dsr import REGIONS
+    from ..sim.dsr import REGIONS
 
     out = {}
     for r in rows:
@@ -155,7 +155,7 @@ def read_rows(rows_dir) -> list[dict]:
     import json
     from pathlib import Path
 
-    from ..errors import ConfigError
+    from ..core.errors import ConfigError
 
     files = sorted(Path(rows_dir).glob("*/*_drape.json"))
     if not files:
@@ -174,10 +174,10 @@ def run(args) -> int:
 
     from tqdm.auto import tqdm
 
-    from .. import config
-    from ..body import load_body
-    from ..dsr import summarize
-    from ..report import emit
+    from ..core import config
+    from ..sim.body import load_body
+    from ..sim.dsr import summarize
+    from ..core.report import emit
 
     config.setup(0, verbose=False)
     specs = find_specs(args.data)[: args.limit]
@@ -189,8 +189,8 @@ def run(args) -> int:
     from dataclasses import fields
     from fractions import Fraction
 
-    from ..drape import DrapeConfig, drape_body
-    from ..errors import ConfigError
+    from ..sim.drape import DrapeConfig, drape_body
+    from ..core.errors import ConfigError
 
     types = {f.name: f.type for f in fields(DrapeConfig)}
     for kv in args.set:

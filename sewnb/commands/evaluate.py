@@ -13,8 +13,8 @@ from ..cli import add_json_option, add_model_subcommands, command_line
 
 def resolve_split(data, split: str):
     """Spec files of ``split``; ``auto`` = test if the folder declares a split, else all."""
-    from ..data import find_split_file
-    from ..vae_train import split_files
+    from ..learn.data import find_split_file
+    from ..implicit.train import split_files
 
     if split == "auto":
         split = "test" if find_split_file(data) is not None else "all"
@@ -35,8 +35,9 @@ def _add_vae(p):
 
 
 def evaluate_vae_command(args) -> int:
-    from .. import config, vae_eval, vae_train
-    from ..report import emit
+    from ..core import config
+    from ..implicit import evaluate as vae_eval, train as vae_train
+    from ..core.report import emit
 
     config.setup(0)
     model, info = vae_eval.load_vae(args.checkpoint)
@@ -58,15 +59,16 @@ def _update_metrics(args, model, info, summary, split) -> None:
     it was trained on, with the whole split, so the stored numbers stay held-out numbers."""
     from pathlib import Path
 
-    from .. import checkpoints, vae_eval
-    from ..errors import ConfigError
+    from ..learn import checkpoints
+    from ..implicit import evaluate as vae_eval
+    from ..core.errors import ConfigError
 
     trained_on = info.metrics.get("data")
     if split != "test" or args.limit is not None or trained_on is None \
             or Path(trained_on).resolve() != Path(args.data).resolve():
         raise ConfigError(f"--update-metrics needs the whole test split of the checkpoint's own data "
                           f"({trained_on}), got --data {args.data} --split {split} --limit {args.limit}")
-    from ..data import fingerprint
+    from ..learn.data import fingerprint
 
     now = fingerprint(args.data)
     if info.metrics.get("data_sha256", now) != now:

@@ -26,10 +26,10 @@ def run(args) -> int:
 
     import numpy as np
 
-    from .. import config
-    from ..errors import ConfigError
-    from ..fields import QueryMix, build_cache, spec_files
-    from ..report import emit
+    from ..core import config
+    from ..core.errors import ConfigError
+    from ..implicit.fields import QueryMix, build_cache, spec_files
+    from ..core.report import emit
 
     config.setup(args.seed, verbose=False)
     data = Path(args.data)

@@ -80,7 +80,7 @@ def generate(out, n: int, seed: int = 0, workers: int | None = None, family: str
 
     from tqdm.auto import tqdm
 
-    from ..io_utils import atomic_write_json
+    from ..core.fileio import atomic_write_json
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -97,7 +97,7 @@ def generate(out, n: int, seed: int = 0, workers: int | None = None, family: str
     split_path = out / SPLIT_FILE
     split = {name: [] for name, _ in SPLIT}
     if split_path.is_file():  # keep ids of earlier runs in the same folder
-        from ..data import read_split
+        from ..learn.data import read_split
 
         for k, v in read_split(split_path).items():
             split[k] = list(v)
@@ -118,7 +118,7 @@ def _record_run(out, params: dict) -> None:
     """Append this run's arguments (and the command line that reproduces it; the output
     path is left as ``<this folder>`` so the file does not depend on where the folder lives) to ``OUT/sewnb_generate.json``,
     so a checkpoint trained on the folder can record how its data was made."""
-    from ..io_utils import atomic_write_json
+    from ..core.fileio import atomic_write_json
 
     runs = read_runs(out)
     cmd = f"python -m sewnb generate --n {params['n']} --seed {params['seed']} --out <this folder>"
@@ -142,8 +142,8 @@ def read_runs(folder) -> list[dict]:
 def run(args) -> int:
     import time
 
-    from ..errors import ConfigError
-    from ..report import emit
+    from ..core.errors import ConfigError
+    from ..core.report import emit
 
     if args.n < 1:
         raise ConfigError(f"--n must be at least 1, got {args.n}")

@@ -9,7 +9,7 @@ def register(sub):
 
 
 def run(args) -> int:
-    from .. import config
+    from ..core import config
 
     config.setup(args.seed)
     print(f"data_samples: {config.data_dir()}")

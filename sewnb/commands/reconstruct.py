@@ -1,7 +1,7 @@
 """``python -m sewnb reconstruct --data DIR --out OUT [--checkpoint NAME]``: VAE round trip of garments.
 
-Every panel of every garment is encoded, decoded and meshed (:mod:`sewnb.vae_eval`), converted back
-to a GarmentCode panel (edges fitted to line / Bézier / arc, :func:`sewnb.meshing.mesh_to_panel`)
+Every panel of every garment is encoded, decoded and meshed (:mod:`sewnb.implicit.evaluate`), converted back
+to a GarmentCode panel (edges fitted to line / Bézier / arc, :func:`sewnb.implicit.meshing.mesh_to_panel`)
 with the original name, placement, label and loop direction, and written as a GCD-layout spec
 ``OUT/<garment>/<garment>_specification.json`` so any tool can compare it with the original.
 Stitches are carried over: each stitched original edge maps to the decoded edge of the same panel
@@ -72,12 +72,13 @@ def rebuild(pattern, decoded: dict):
 def run(args) -> int:
     from pathlib import Path
 
-    from .. import config, vae_eval
-    from ..errors import SewnbError
-    from ..io_utils import atomic_write_json
-    from ..meshing import mesh_to_panel
+    from ..core import config
+    from ..implicit import evaluate as vae_eval
+    from ..core.errors import SewnbError
+    from ..core.fileio import atomic_write_json
+    from ..implicit.meshing import mesh_to_panel
     from ..pattern import load_pattern, save_pattern
-    from ..report import emit
+    from ..core.report import emit
     from .evaluate import resolve_split
 
     config.setup(0)

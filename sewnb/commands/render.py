@@ -21,10 +21,10 @@ def run(args) -> int:
 
     import trimesh
 
-    from .. import config
-    from ..body import load_body
-    from ..errors import ConfigError
-    from ..render import render, save_image
+    from ..core import config
+    from ..sim.body import load_body
+    from ..core.errors import ConfigError
+    from ..sim.render import render, save_image
 
     config.setup(0, verbose=False)
     body = load_body(args.body)
@@ -34,7 +34,7 @@ def run(args) -> int:
         if not g.exists():
             raise ConfigError(f"garment not found: {g}", file=str(g))
         if g.suffix.lower() == ".json":
-            from ..drape import drape_pattern
+            from ..sim.drape import drape_pattern
             from ..pattern import load_pattern
 
             gm, res = drape_pattern(load_pattern(g), body, progress=True)

@@ -28,8 +28,8 @@ def folder_summary(folder, limit=None, workers=None) -> dict:
 
     from tqdm.auto import tqdm
 
-    from ..data import find_specs
-    from ..errors import SewnbError
+    from ..learn.data import find_specs
+    from ..core.errors import SewnbError
     from ..garments.stats import summarize
 
     paths = list(find_specs(folder).values())[:limit]
@@ -49,7 +49,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from ..garments.stats import CALIBRATED, compare_rows
-    from ..report import emit
+    from ..core.report import emit
 
     a = folder_summary(args.dir, args.limit, args.workers)
     b = folder_summary(args.dir2, args.limit, args.workers) if args.dir2 else None

@@ -20,7 +20,7 @@ def _version(pkg: str) -> str:
 
 
 def _add_vae(p):
-    from ..vae_train import PRESETS
+    from ..implicit.train import PRESETS
 
     p.add_argument("--preset", choices=sorted(PRESETS), default="tutorial")
     p.add_argument("--data", required=True, help="GCD-layout folder of (generated) garments; its train split is used")
@@ -34,7 +34,9 @@ def train_vae_command(args) -> int:
     import shutil
     import time
 
-    from .. import checkpoints, config, vae_eval, vae_train
+    from ..learn import checkpoints
+    from ..core import config
+    from ..implicit import evaluate as vae_eval, train as vae_train
 
     env = config.setup(0)
     cfg = vae_train.preset_config(args.preset, args.steps)
@@ -52,7 +54,7 @@ def train_vae_command(args) -> int:
     model, metrics = vae_train.train_vae(cfg, train_items, val_items, run_dir=run_dir)
     metrics["command"] = command_line()
     metrics["data"] = str(args.data)
-    from ..data import fingerprint
+    from ..learn.data import fingerprint
     from .generate import read_runs
 
     metrics["data_sha256"] = fingerprint(args.data)

@@ -1,7 +1,7 @@
 """``python -m sewnb tutorial``: execute every notebook headlessly, write .ipynb + HTML, summarise.
 
 This is what ``make tutorial`` runs. Each notebook runs in a fresh ``python3`` kernel with
-``SEWNB_MODE`` set; the numbers it asserted (lines printed by :func:`sewnb.tour.key`) and its
+``SEWNB_MODE`` set; the numbers it asserted (lines printed by :func:`sewnb.widgets.tour.key`) and its
 wall time go into a one-screen summary table.
 """
 from __future__ import annotations
@@ -34,7 +34,7 @@ def execute_notebook(path: Path, out_dir: Path, mode: str, timeout: int) -> dict
     from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
     from nbconvert import HTMLExporter
 
-    from ..io_utils import atomic_write_text
+    from ..core.fileio import atomic_write_text
 
     nb = nbformat.read(path, as_version=4)
     os.environ["SEWNB_MODE"] = mode  # inherited by the kernel
@@ -62,8 +62,8 @@ def execute_notebook(path: Path, out_dir: Path, mode: str, timeout: int) -> dict
 
 
 def run(args) -> int:
-    from ..report import emit
-    from ..tour import notebooks_dir
+    from ..core.report import emit
+    from ..widgets.tour import notebooks_dir
 
     paths = [Path(p) for p in args.notebooks] or sorted(notebooks_dir().glob("[0-9][0-9]_*.ipynb"))
     out = Path(args.out)

@@ -32,7 +32,7 @@ def _looks_like_spec(path: Path) -> bool:
 
 def find_specs(paths) -> list[Path]:
     """Spec files named by ``paths``: files as given, folders searched recursively."""
-    from ..errors import ConfigError
+    from ..core.errors import ConfigError
 
     out = []
     for p in map(Path, paths):
@@ -51,7 +51,7 @@ def run(args) -> int:
     from tqdm import tqdm
 
     from ..pattern.validate import validate_file
-    from ..report import emit
+    from ..core.report import emit
 
     files = find_specs(args.paths)
     kinds, invalid, shown = Counter(), 0, 0

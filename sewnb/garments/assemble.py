@@ -82,7 +82,7 @@ def generate_garment(family: str, design: dict | None = None, body: dict | None 
     ``body`` defaults to ``mean_all``.
     """
     if family not in FAMILIES:
-        from ..errors import ConfigError
+        from ..core.errors import ConfigError
 
         raise ConfigError(f"unknown garment family {family!r} (expected one of {FAMILIES})")
     if design is None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import yaml
 
-from ..io_utils import atomic_write_text
+from ..core.fileio import atomic_write_text
 
 # GarmentCode assets/bodies/mean_all.yaml (cm; arm_pose_angle and shoulder_incl in degrees)
 MEAN_ALL = {
@@ -74,7 +74,7 @@ def save_body(body: dict, path) -> None:
 
 def load_body(path) -> dict:
     """``<id>_body_measurements.yaml`` (GCD's ``body:`` block) → measurements + derived keys."""
-    from ..errors import ConfigError
+    from ..core.errors import ConfigError
 
     try:
         with open(path, encoding="utf-8") as f:

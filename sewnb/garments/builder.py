@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import PatternError
+from ..core.errors import PatternError
 from ..pattern import Edge, Panel, Pattern, Stitch
 from ..pattern import geometry as G
 

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 import yaml
 
-from ..errors import ConfigError
-from ..io_utils import atomic_write_text
+from ..core.errors import ConfigError
+from ..core.fileio import atomic_write_text
 
 # GCD's garment-type mix (DESIGN.md §5)
 FAMILIES = ("dress", "top", "skirt", "pants", "jumpsuit")

@@ -73,7 +73,7 @@ def summarize(records: list[dict]) -> dict:
 
 
 def compare_rows(a: dict, b: dict | None, names=("sewnb", "reference")) -> list[dict]:
-    """Rows ``metric | a | b | rel_gap`` (``(a - b) / b``) for :func:`sewnb.report.emit`."""
+    """Rows ``metric | a | b | rel_gap`` (``(a - b) / b``) for :func:`sewnb.core.report.emit`."""
     rows = []
     for k, va in a.items():
         row = {"metric": k, names[0]: va}

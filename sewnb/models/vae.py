@@ -25,7 +25,7 @@ so the extra input is always available. Measured (``benchmarks/compare_vae_confi
 error 2.04 against 2.88 cm, the same IoU and val loss. The decoder, not the encoder, limits the
 endpoints, so it stays off.
 
-The model is built from a plain dict (``VAEConfig.to_dict()``) so :mod:`sewnb.checkpoints`
+The model is built from a plain dict (``VAEConfig.to_dict()``) so :mod:`sewnb.learn.checkpoints`
 can rebuild it from ``config.json``.
 """
 from __future__ import annotations
@@ -36,7 +36,7 @@ from dataclasses import asdict, dataclass, fields
 import torch
 from torch import nn
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 from .point_transformer import PointTransformerEncoder
 
 
@@ -221,7 +221,7 @@ class PanelVAE(nn.Module):
 
     def field_fn(self, z: torch.Tensor):
         """Callable ``x (B, N, 2) -> (B, N, 2)`` for fixed latents ``z`` (B, D): plugs into
-        :func:`sewnb.meshing.extract_meshes`. Differentiable in x (and in z). Uses the folded
+        :func:`sewnb.implicit.meshing.extract_meshes`. Differentiable in x (and in z). Uses the folded
         FiLM weights (:meth:`FiLMDecoder.folded`); training uses :meth:`FiLMDecoder.forward`.
         ``fn(x, rows)`` takes rows of queries of panel ``rows[r]`` each (``accepts_rows``)."""
         folded = self.decoder.folded(z)
@@ -239,5 +239,5 @@ def kl_divergence(mu: torch.Tensor, logvar: torch.Tensor) -> torch.Tensor:
 
 
 def build_vae(config: dict) -> PanelVAE:
-    """``build`` for :func:`sewnb.checkpoints.load`: the ``model`` section of a training config."""
+    """``build`` for :func:`sewnb.learn.checkpoints.load`: the ``model`` section of a training config."""
     return PanelVAE(VAEConfig.from_dict(config.get("model", config)))

@@ -10,8 +10,8 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..io_utils import atomic_write_bytes, atomic_write_text
+from ..core.errors import ConfigError
+from ..core.fileio import atomic_write_bytes, atomic_write_text
 from .model import Panel, Pattern
 
 

@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import PatternError
-from ..io_utils import atomic_write_text
+from ..core.errors import PatternError
+from ..core.fileio import atomic_write_text
 from .geometry import KINDS, abs_to_rel
 from .model import Edge, Panel, Pattern, Stitch
 from .validate import Problem, panel_structure_problems, raise_first

@@ -300,7 +300,7 @@ class Pattern:
         return validate_pattern(self, file=file)
 
     def check(self, file=None) -> "Pattern":
-        """Raise :class:`~sewnb.errors.PatternError` on the first problem; return self if valid."""
+        """Raise :class:`~sewnb.core.errors.PatternError` on the first problem; return self if valid."""
         from .validate import raise_first
 
         raise_first(self.validate(file=file))

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import PatternError
+from ..core.errors import PatternError
 from .geometry import KINDS
 
 ZERO_LENGTH_CM = 1e-6

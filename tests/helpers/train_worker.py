@@ -10,7 +10,7 @@ import signal
 import torch
 
 import sewnb
-from sewnb.train import Trainer, TrainConfig
+from sewnb.learn.trainer import Trainer, TrainConfig
 
 
 class Points(torch.utils.data.Dataset):

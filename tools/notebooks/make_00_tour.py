@@ -60,7 +60,7 @@ CELLS = [
     milestones of the project; the map is the single list the test-suite checks the folder against.
     """),
     code("""
-    from sewnb.report import format_table
+    from sewnb.core.report import format_table
     rows = tour.notebook_table()
     print(format_table(rows))
     ready = [r for r in rows if r["status"] == "ready"]

@@ -23,7 +23,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .errors import MeshingError
+from ..core.errors import MeshingError
 from .fields import polyline_distance
 
 DEFAULT_RESOLUTION = 128
@@ -263,7 +263,7 @@ def grid_weld_pairs(verts: np.ndarray, moved: np.ndarray, resolution: int, tol: 
     ``moved`` were projected and all others are still at their grid points: pairs among the moved
     ones (a KD-tree over them only), and each moved vertex with the one grid point it can be that
     close to, its nearest. Exactly the pairs a KD-tree over all vertices finds, ~10x faster."""
-    from .spatial import kdtree
+    from ..core.spatial import kdtree
 
     moved = np.asarray(moved, np.int64)
     if len(moved) == 0:
@@ -288,7 +288,7 @@ def weld(verts: np.ndarray, faces: np.ndarray, tol: float, pairs: np.ndarray | N
     """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
-    from .spatial import kdtree
+    from ..core.spatial import kdtree
 
     used, _ = _compact(faces, len(verts))
     n = len(used)
@@ -648,10 +648,10 @@ def _split_at_least(pos: np.ndarray, n_loop: int, k_min: int) -> np.ndarray:
 
 def mesh_to_panel(mesh: PanelMesh, frame, name: str, fit: bool = True, ccw: bool = True, use_centres: bool = True,
                   tol_cm: float = 0.3, rel_tol: float = 0.005, translation=None, rotation=None, label=None):
-    """A :class:`sewnb.pattern.Panel` in cm from a mesh (frame from :func:`sewnb.fields.normalize_panel`).
+    """A :class:`sewnb.pattern.Panel` in cm from a mesh (frame from :func:`sewnb.implicit.fields.normalize_panel`).
 
     ``fit=True``: one edge per detected edge, fitted to line/circle/quadratic/cubic with
-    GarmentCode's relative params (:func:`sewnb.edge_fit.fit_edge`). ``fit=False``: every loop
+    GarmentCode's relative params (:func:`sewnb.implicit.edge_fit.fit_edge`). ``fit=False``: every loop
     vertex becomes a panel vertex joined by lines (a polyline panel; edge labels ``"seg<k>"``
     name the detected edge). ``use_centres``: corners are the UDF's endpoint estimates
     (``mesh.centres``) rather than their loop vertices (exact where the grid cut a dart tip).
@@ -661,8 +661,8 @@ def mesh_to_panel(mesh: PanelMesh, frame, name: str, fit: bool = True, ccw: bool
     are written as lines (the grid cannot resolve their shape).
     """
     from .edge_fit import ORDER, fit_edge
-    from .errors import PatternError
-    from .pattern import Edge, Panel
+    from ..core.errors import PatternError
+    from ..pattern import Edge, Panel
 
     if mesh.info.get("empty") or len(mesh.loop) < 3:
         raise PatternError("the field has no interior (empty mesh)", panel=name)

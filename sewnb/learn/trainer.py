@@ -26,8 +26,8 @@ import torch
 import torch.distributed as dist
 from tqdm.auto import tqdm
 
-from .errors import CheckpointError, ConfigError
-from .io_utils import atomic_write_bytes
+from ..core.errors import CheckpointError, ConfigError
+from ..core.fileio import atomic_write_bytes
 
 
 @dataclass

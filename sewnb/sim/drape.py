@@ -1,6 +1,6 @@
 """Differentiable cloth drape: projective dynamics to static equilibrium, implicit gradients.
 
-Cloth model (cm, g, s), rest shape = the 2D panels (:class:`sewnb.panel_mesh.GarmentMesh`):
+Cloth model (cm, g, s), rest shape = the 2D panels (:class:`sewnb.sim.panel_mesh.GarmentMesh`):
 
 * stretching, co-rotational / as-rigid-as-possible per triangle
   ``E_s = k_s sum_t A_t ||F_t - R_t||^2`` with ``F_t = Ds Dm^-1`` (3x2 deformation gradient of
@@ -19,7 +19,7 @@ Cloth model (cm, g, s), rest shape = the 2D panels (:class:`sewnb.panel_mesh.Gar
 * gravity, attachments (``lower_interface`` / ``strapless_top`` vertices held at their height
   by springs while the garment settles), body collision at a thickness ``eps`` against an SDF
   grid with Coulomb friction; the grid is the body *closed* by a ball of ``body_closing`` cm
-  (:meth:`sewnb.body.SDFGrid.closed`: no vertex fits at ``eps`` from both walls of a narrower
+  (:meth:`sewnb.sim.body.SDFGrid.closed`: no vertex fits at ``eps`` from both walls of a narrower
   slit); vertices that start more than ``free_depth`` inside the body pass through it while the
   seams close; garments with pants go on the legs-apart body (:func:`drape_body`); edges too
   (``edge_contact``, on by default; < 0: off): an edge whose quarter or mid point comes within
@@ -31,7 +31,7 @@ Cloth model (cm, g, s), rest shape = the 2D panels (:class:`sewnb.panel_mesh.Gar
   collision of every local/global iteration, so folds and layers do not pass through each other.
 
 By default (``prewrap``) the flat panels are first wrapped around the body
-(:mod:`sewnb.placement`), so side seams start nearly closed instead of crossing the arms.
+(:mod:`sewnb.sim.placement`), so side seams start nearly closed instead of crossing the arms.
 
 Solver: projective dynamics (Liu et al. 2013) with implicit Euler steps, ``substeps`` per frame
 of ``dt``: per step a few local (polar projections) / global (one prefactored sparse solve per
@@ -60,7 +60,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 import torch
 
-from .errors import SewnbError
+from ..core.errors import SewnbError
 from .panel_mesh import mesh_edges
 from .placement import WrapConfig, prewrap
 
@@ -104,7 +104,7 @@ class DrapeConfig:
     weld_all: bool = True      # when the seams have closed, weld every stitched vertex pair however far apart (GarmentCodeData welds them all before it simulates), not only those within weld_distance (weld_groups: except pairs that would collapse a triangle; rows ending inside an edge stay springs; needs weld_distance > 0).
                                # Alone it changes 57 of the 200 generated garments (47/57 vs 42/57: 9 gained, 4 lost, p = 0.27; seams_open 8 -> 0); with edge_contact and max_frames see edge_contact
     reweld_every: int = 30     # frames: after the seams have closed, weld the pairs that came within weld_distance since (0: only once)
-    prewrap: bool = True       # wrap the flat panels around the body first (sewnb.placement)
+    prewrap: bool = True       # wrap the flat panels around the body first (sewnb.sim.placement)
     armhole_bend: float = WrapConfig.armhole_bend  # cm (24): bend each wrapped sleeve's armhole onto the bodice's over this length of sleeve (WrapConfig.armhole_bend; 0: off). The 128 GCD garments starting with >= 30 sleeve-bodice crossings: 80/128 vs 64/128 without (27 gained, 11 lost, McNemar p = 0.014); all 357 GCD 286 vs 269 (29 gained, 12 lost, p = 0.012); the 99 sleeved generated garments 72/99 vs 77/99 (13 gained, 18 lost, p = 0.47, within the noise)
     max_lift: float = WrapConfig.max_lift  # cm (10): the most the pre-wrap lifts the garment so that its bodice can be bent over the shoulders (WrapConfig.max_lift). At 3 the 99 sleeved generated garments drape 58/99 vs 72/99 (11 gained, 25 lost, p = 0.029)
     pants_apart: bool = True   # garments with pants go on the legs-apart pose of a parametric body (drape_body)
@@ -590,7 +590,7 @@ class ClothSolver:
         ``x_start`` (the step's start) and ``self_sided``, along their separation ``u`` there:
         the half-space ``(x_j - x_i) . u >= r``, so a pair that passed through each other during
         the step is put back on its own sides."""
-        from .spatial import kdtree
+        from ..core.spatial import kdtree
 
         r = self.cfg.self_distance
         pairs = kdtree(x).query_pairs(r, output_type="ndarray")
@@ -817,7 +817,7 @@ def has_pants(panel_names) -> bool:
 def drape_body(panel_names, body=None, cfg: DrapeConfig | None = None):
     """The body a garment is draped on: ``body`` (default mean_all), or, for a garment with
     pants and ``cfg.pants_apart``, that parametric body with its legs apart
-    (:meth:`sewnb.body.Body.apart`). GarmentCodeData does the same: its sampler drapes every
+    (:meth:`sewnb.sim.body.Body.apart`). GarmentCodeData does the same: its sampler drapes every
     design with pants on ``mean_all_apart`` (thighs a few cm apart), since between straight
     legs the crotch seam is pulled up into the slit between the thighs, narrower than the
     cloth's collision offset, where no position is outside the body. Mesh bodies are used as
@@ -832,7 +832,7 @@ def drape_body(panel_names, body=None, cfg: DrapeConfig | None = None):
 
 
 def place_and_drape(gm, body, grid, cfg: DrapeConfig | None = None, progress=False):
-    """Pre-wrap ``gm`` around ``body`` (if ``cfg.prewrap``, :func:`sewnb.placement.prewrap`) and
+    """Pre-wrap ``gm`` around ``body`` (if ``cfg.prewrap``, :func:`sewnb.sim.placement.prewrap`) and
     drape it against ``grid``; returns (the wrapped GarmentMesh, DrapeResult)."""
     cfg = cfg or DrapeConfig()
     if cfg.prewrap:

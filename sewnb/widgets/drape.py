@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .body import MEAN_ALL, Body, key_levels
-from .pattern import Edge, Panel, Pattern, Stitch
+from ..sim.body import MEAN_ALL, Body, key_levels
+from ..pattern import Edge, Panel, Pattern, Stitch
 
 
 def demo_skirt(length: float = 45.0, flare: float = 12.0, ease: float = 8.0) -> Pattern:
@@ -35,9 +35,9 @@ def drape_on_body(pattern, measurements: dict | None = None, resolution: float =
                   grid_spacing: float = 1.0):
     """Pure compute: (body, garment mesh, drape result, DSR row) for one set of measurements
     (the body SDF grid at ``grid_spacing`` cm; coarser re-bakes faster for new bodies)."""
-    from .drape import DrapeConfig, drape_body, place_and_drape
-    from .dsr import Thresholds, check
-    from .panel_mesh import garment_mesh
+    from ..sim.drape import DrapeConfig, drape_body, place_and_drape
+    from ..sim.dsr import Thresholds, check
+    from ..sim.panel_mesh import garment_mesh
 
     cfg = DrapeConfig(resolution=resolution, max_frames=max_frames)
     gm = garment_mesh(pattern, resolution)
@@ -73,7 +73,7 @@ class DrapeController:
         self.update()
 
     def update(self, **changes):
-        from .render import render
+        from ..sim.render import render
 
         self.measurements.update(changes)
         body, gm, res, row = drape_on_body(self.pattern, dict(self.measurements), self.resolution, grid_spacing=2.0)

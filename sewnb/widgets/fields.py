@@ -10,16 +10,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import fields as F
-from . import meshing as M
+from ..implicit import fields as F
+from ..implicit import meshing as M
 
 
 # ----------------------------------------------------------------------------- panels to look at
 def sample_panels(limit: int = 12, max_patterns: int = 3):
     """``(panels {"pattern/panel": Panel}, source)`` from sewnb's sample patterns, else the real GCD
-    samples, else :func:`sewnb.fields.demo_panel` (built in code)."""
-    from . import config
-    from .pattern import load_pattern
+    samples, else :func:`sewnb.implicit.fields.demo_panel` (built in code)."""
+    from ..core import config
+    from ..pattern import load_pattern
 
     sources = [("sewnb sample patterns", config.patterns_dir())]
     shared = config.shared_data_dir()
@@ -43,9 +43,10 @@ def sample_panels(limit: int = 12, max_patterns: int = 3):
 def load_vae(name: str | None = None):
     """``(vae, info)`` of a trained panel VAE in ``data_samples/checkpoints`` (the first whose name
     starts with "vae" unless ``name``), or ``(None, message)`` when none is shipped yet."""
-    from . import checkpoints, config
-    from .errors import CheckpointError
-    from .models.vae import build_vae
+    from ..learn import checkpoints
+    from ..core import config
+    from ..core.errors import CheckpointError
+    from ..models.vae import build_vae
 
     root = config.checkpoint_dir()
     names = [name] if name else sorted(p.name for p in root.glob("vae*") if p.is_dir()) if root.is_dir() else []

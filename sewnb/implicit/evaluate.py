@@ -2,9 +2,9 @@
 
 Used by ``python -m sewnb evaluate vae`` and ``python -m sewnb reconstruct``. For each panel:
 the encoder sees ``n_boundary`` boundary points (fixed seed), ``z = mu``, the decoder field is
-meshed by :func:`sewnb.meshing.extract_meshes` (grid, zero-level projection, UDF endpoints,
+meshed by :func:`sewnb.implicit.meshing.extract_meshes` (grid, zero-level projection, UDF endpoints,
 DBSCAN), and the meshed loop is mapped back to cm with the panel's frame. Metrics
-(:mod:`sewnb.metrics`, all in cm): IoU with the true outline, symmetric boundary Chamfer,
+(:mod:`sewnb.pattern.metrics`, all in cm): IoU with the true outline, symmetric boundary Chamfer,
 edge count (number of detected endpoints vs the panel's edges; also split by whether the panel
 has a vertex the outline runs smoothly through), Hungarian endpoint error, the decoded/true
 outline length (ripples), and the meshing + endpoint time per panel.
@@ -16,7 +16,7 @@ import time
 import numpy as np
 import torch
 
-from . import metrics as M
+from ..pattern import metrics as M
 
 # endpoint thresholds for *learned* fields (their d_p cone tips are rounded), chosen with
 # ``benchmarks/tune_vae_mesher.py --data .cache/garments_600_seed1 --n 64`` on 64 panels of the generated
@@ -97,7 +97,7 @@ def _failed(panel) -> dict:
 def reconstruct(model, dataset, batch_size: int = 16, mesh_kw: dict | None = None, progress: bool = True,
                 keep_meshes: bool = False):
     """Per-panel result rows (and meshes if ``keep_meshes``) for every panel of a
-    :class:`sewnb.vae_train.PanelFieldDataset`."""
+    :class:`sewnb.implicit.train.PanelFieldDataset`."""
     from tqdm.auto import tqdm
 
     model.eval()
@@ -218,15 +218,15 @@ def test_metrics(summary: list[dict]) -> dict:
 
 
 def load_vae(name: str = "vae_tutorial", root=None):
-    """``(model, info)`` of a stored VAE checkpoint (verified by :func:`sewnb.checkpoints.load`)."""
-    from . import checkpoints
-    from .models.vae import build_vae
+    """``(model, info)`` of a stored VAE checkpoint (verified by :func:`sewnb.learn.checkpoints.load`)."""
+    from ..learn import checkpoints
+    from ..models.vae import build_vae
 
     return checkpoints.load(name, build_vae, root=root)
 
 
 def panel_dataset(items, config: dict, seed: int = 0):
     """Deterministic (validation-style) dataset of panel items with a checkpoint's sampling config."""
-    from .vae_train import PanelFieldDataset
+    from .train import PanelFieldDataset
 
     return PanelFieldDataset.from_config(items, config, seed=seed, fixed=True)

@@ -1,4 +1,4 @@
-"""Training the panel VAE (Sec. 3.1, Eq. 3-4) with :class:`sewnb.train.Trainer`.
+"""Training the panel VAE (Sec. 3.1, Eq. 3-4) with :class:`sewnb.learn.trainer.Trainer`.
 
 ``L = L_sdf + L_udf + lambda_KL KL`` with
 ``L_sdf = mean |d_c - d~_c| + lambda_grad mean (|grad_x d_c| - 1)^2`` and the same for ``d_p``
@@ -8,10 +8,10 @@ d_p exactly, and its eikonal term is applied only where the truncated target is 
 truncation (elsewhere the truncated field is flat).
 
 Data: :class:`PanelFieldDataset` holds each panel's dense outline (normalized per panel, see
-:mod:`sewnb.fields`) and draws **fresh** boundary points and near-boundary / near-endpoint /
+:mod:`sewnb.implicit.fields`) and draws **fresh** boundary points and near-boundary / near-endpoint /
 uniform queries every epoch, deterministically from ``(seed, epoch, index)``. The exact SDF of
 the queries comes from :class:`Outline`, which keeps each panel's k-d tree
-(:class:`sewnb.fields.Polyline`) for the whole run instead of rebuilding it per call.
+(:class:`sewnb.implicit.fields.Polyline`) for the whole run instead of rebuilding it per call.
 
 Presets (:data:`PRESETS`): ``tutorial`` fits the 2-core CPU budget (<= 20 min), ``paper``
 has paper-scale sizes for a GPU. A checkpoint's ``config.json`` is the full preset dict
@@ -30,8 +30,8 @@ import torch
 
 from . import fields
 from .fields import Outline
-from .errors import ConfigError
-from .models.vae import PanelVAE, VAEConfig, build_vae, kl_divergence
+from ..core.errors import ConfigError
+from ..models.vae import PanelVAE, VAEConfig, build_vae, kl_divergence
 
 # ----------------------------------------------------------------------------- presets
 _TUTORIAL = {
@@ -111,7 +111,7 @@ def outline_sdf(points, loop, max_segment: float = 0.01) -> np.ndarray:
 class PanelFieldDataset(torch.utils.data.Dataset):
     """Panels -> fresh (boundary, query, d_c, d_p) samples each epoch (normalized per panel).
 
-    ``items`` are ``(pattern name, panel name, Panel)`` (as :func:`sewnb.fields.iter_panels`
+    ``items`` are ``(pattern name, panel name, Panel)`` (as :func:`sewnb.implicit.fields.iter_panels`
     yields). ``fixed=True`` always uses epoch 0 (validation). Each item is a dict of float32
     tensors ``boundary (Nb,2)``, ``query (Nq,2)``, ``sdf (Nq,)``, ``udf (Nq,)`` (truncated),
     plus ``index``.
@@ -232,10 +232,10 @@ def split_files(data_dir, split: str = "train") -> list[Path]:
     """Spec files of ``split`` (train, val/validation, test, or all) in a GCD-layout folder.
 
     The split comes from the folder's split file (sewnb's ``sewnb_split.json`` or GCD's official
-    one, read by :class:`sewnb.data.GCDDataset`). Without one, a deterministic 80/10/10 split by a
+    one, read by :class:`sewnb.learn.data.GCDDataset`). Without one, a deterministic 80/10/10 split by a
     hash of the garment id is used.
     """
-    from .data import GCDDataset, find_split_file
+    from ..learn.data import GCDDataset, find_split_file
 
     d = Path(data_dir)
     if not d.is_dir():
@@ -261,7 +261,7 @@ def load_items(files, progress: bool = False) -> list:
 def train_vae(config: dict, train_items, val_items=None, run_dir=None, progress: bool = True,
               model: PanelVAE | None = None):
     """Train a VAE with ``config`` (a preset dict) on panel items; returns ``(model, metrics)``."""
-    from .train import Trainer, TrainConfig
+    from ..learn.trainer import Trainer, TrainConfig
 
     tcfg = TrainConfig(**config["train"])
     model = model if model is not None else build_vae(config)

@@ -21,7 +21,7 @@ GARMENT_COLOR = (0.30, 0.45, 0.75)
 def camera(view: str, size: int, center=(0.0, 87.0), extent: float = 184.0):
     """Ray origins/directions (size*size, 3) of an orthographic camera; row 0 is the top."""
     if view not in VIEWS:
-        from .errors import ConfigError
+        from ..core.errors import ConfigError
 
         raise ConfigError(f"unknown view {view!r}; choose from {VIEWS}")
     s = (np.arange(size) + 0.5) / size - 0.5
@@ -51,7 +51,7 @@ def render(meshes, view: str = "front", size: int = 256, mode: str = "shaded", c
     import trimesh
 
     if mode not in MODES:
-        from .errors import ConfigError
+        from ..core.errors import ConfigError
 
         raise ConfigError(f"unknown render mode {mode!r}; choose from {MODES}")
     mesh, labels = _combine(meshes)
@@ -99,7 +99,7 @@ def save_image(img: np.ndarray, path) -> None:
     """PNG via matplotlib (atomic); label maps are scaled to grey levels."""
     import matplotlib.pyplot as plt
 
-    from .io_utils import atomic_open
+    from ..core.fileio import atomic_open
 
     if img.ndim == 2:
         img = img.astype(float) / max(1, img.max())

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .fields import polyline_distance
-from .pattern import geometry as G
+from ..pattern import geometry as G
 
 ORDER = ("line", "circle", "quadratic", "cubic")
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from numbers import Number
 
-from .io_utils import atomic_write_json
+from .fileio import atomic_write_json
 
 
 def _fmt(v, digits: int) -> str:

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import PatternError
+from ..core.errors import PatternError
 
 ATTACH_LABELS = ("lower_interface", "strapless_top")
 

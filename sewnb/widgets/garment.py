@@ -8,8 +8,8 @@ and its 3D placement live.
 """
 from __future__ import annotations
 
-from .assemble import generate_garment
-from .design import FAMILIES, SPECS, default_design
+from ..garments.assemble import generate_garment
+from ..garments.design import FAMILIES, SPECS, default_design
 
 SLIDERS = ("top.neck_depth", "top.ease", "sleeve.length", "skirt.length", "skirt.flare", "skirt.n_gores",
            "pants.length", "waistband.width")

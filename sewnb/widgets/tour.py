@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from .config import REPO_DIR
+from ..core.config import REPO_DIR
 
 KEY_PREFIX = "SEWNB-KEY"
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
-from .spatial import kdtree
+from ..core.spatial import kdtree
 
 
 def _polygon(points):

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-PACKAGE_DIR = Path(__file__).resolve().parent
+PACKAGE_DIR = Path(__file__).resolve().parents[1]
 REPO_DIR = PACKAGE_DIR.parent
 MODES = ("quick", "full")
 
@@ -111,7 +111,7 @@ def setup(seed: int = 0, verbose: bool = True) -> Environment:
     """
     import torch
 
-    from . import __version__
+    from .. import __version__
 
     seed_everything(seed)
     n = threads()

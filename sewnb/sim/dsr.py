@@ -85,7 +85,7 @@ def body_regions(p: np.ndarray, arm: np.ndarray, crotch: float, near: float = 12
     """Body region of each point, for telling where a drape crosses the body: within ``near`` cm
     of a shoulder joint ``armpit`` (below the joint) or ``shoulder`` (above it); ``arm`` within
     ``reach`` cm of the shoulder-elbow-wrist chain beyond the joint; ``legs`` below the crotch;
-    ``torso`` otherwise. ``arm``: (>= 3, 3) left-arm joints (:func:`sewnb.placement.arm_chain`),
+    ``torso`` otherwise. ``arm``: (>= 3, 3) left-arm joints (:func:`sewnb.sim.placement.arm_chain`),
     mirrored for points at x < 0."""
     q = np.asarray(p, float).copy()
     q[:, 0] = np.abs(q[:, 0])
@@ -128,7 +128,7 @@ def self_intersections(v: np.ndarray, faces: np.ndarray) -> int:
 
 
 def check(gm, result, sdf_grid, th: Thresholds | None = None, body=None) -> dict:
-    """Failure counts and kinds of one drape (``result`` from :mod:`sewnb.drape`), and where the
+    """Failure counts and kinds of one drape (``result`` from :mod:`sewnb.sim.drape`), and where the
     cloth crosses the body (``body_edges_<region>``, :func:`body_regions`; ``body``: the draped
     body, for its arm joints)."""
     th = th or Thresholds(resolution=gm.resolution)
@@ -186,9 +186,9 @@ def drape_file(path, body=None, cfg=None, out_dir=None, grid_spacing: float = 1.
     from pathlib import Path
 
     from .drape import DrapeConfig, drape_body, place_and_drape
-    from .errors import SewnbError
+    from ..core.errors import SewnbError
     from .panel_mesh import garment_mesh
-    from .pattern import load_pattern
+    from ..pattern import load_pattern
 
     cfg = cfg or DrapeConfig()
     path = Path(path)
@@ -216,7 +216,7 @@ def drape_file(path, body=None, cfg=None, out_dir=None, grid_spacing: float = 1.
         v, f, _ = gm.welded(result.x)
         d = Path(out_dir) / name
         d.mkdir(parents=True, exist_ok=True)
-        from .io_utils import atomic_write_bytes
+        from ..core.fileio import atomic_write_bytes
 
         atomic_write_bytes(d / f"{name}_sim.ply", trimesh.Trimesh(v, f, process=False).export(file_type="ply"))
     return row

@@ -111,7 +111,7 @@ class Polyline:
     closest-segment queries (:meth:`closest`). Build once, query many times."""
 
     def __init__(self, points, closed: bool = True):
-        from .spatial import kdtree
+        from ..core.spatial import kdtree
 
         poly = np.asarray(points, dtype=np.float64)
         loop = np.vstack([poly, poly[:1]]) if closed else poly
@@ -219,7 +219,7 @@ class QueryMix:
     def counts(self, n: int) -> tuple[int, int, int]:
         w = np.array([self.uniform, self.near_boundary, self.near_endpoint], float)
         if (w < 0).any() or w.sum() <= 0:
-            from .errors import ConfigError
+            from ..core.errors import ConfigError
 
             raise ConfigError(f"query mix fractions must be >= 0 and not all zero, got {w.tolist()}")
         c = np.floor(w / w.sum() * n).astype(int)
@@ -359,13 +359,13 @@ class ExactField:
         dp = ((x - o[j]) ** 2).sum(-1).clamp_min(1e-24).sqrt()
         return torch.stack([dc, dp], -1)
 
-    accepts_rows = True  # see sewnb.meshing: ``field(x (R, C, 2), rows (R,))``
+    accepts_rows = True  # see sewnb.implicit.meshing: ``field(x (R, C, 2), rows (R,))``
 
     def __call__(self, x, rows=None):
         """``x (B, N, 2) -> (B, N, 2)``; with ``rows``, row r of x holds queries of panel ``rows[r]``."""
         import torch
 
-        from .errors import ConfigError
+        from ..core.errors import ConfigError
 
         if rows is None:
             if x.shape[0] != self.n_panels:
@@ -388,7 +388,7 @@ CACHE_VERSION = 1
 
 def iter_panels(patterns):
     """(pattern name, panel name, Panel) for Patterns, a directory of specs, or spec paths."""
-    from .pattern import load_pattern
+    from ..pattern import load_pattern
 
     if isinstance(patterns, (str, Path)):
         patterns = spec_files(patterns)
@@ -423,7 +423,7 @@ def build_cache(patterns, out_npz, n_boundary: int = 512, n_query: int = 4096, m
     """
     from tqdm.auto import tqdm
 
-    from .io_utils import atomic_open
+    from ..core.fileio import atomic_open
 
     mix = mix or QueryMix()
     if isinstance(patterns, (str, Path)):
@@ -473,7 +473,7 @@ def load_cache(path) -> dict:
 def demo_panel(name: str = "demo_sleeve"):
     """A curved 50 x 40 cm panel built in code (line, circle, cubic, quadratic edges, CCW) for
     notebooks and tests when no pattern files are around."""
-    from .pattern import Edge, Panel
+    from ..pattern import Edge, Panel
 
     v = np.array([[0.0, 0.0], [50.0, 0.0], [44.0, 32.0], [22.0, 40.0], [4.0, 30.0]])
     edges = [Edge(0, 1), Edge(1, 2, "circle", (40.0, False, False)),

@@ -20,9 +20,9 @@ from typing import Callable
 
 import torch
 
-from .config import checkpoint_dir
-from .errors import CheckpointError
-from .io_utils import atomic_write_bytes, atomic_write_json, atomic_write_text
+from ..core.config import checkpoint_dir
+from ..core.errors import CheckpointError
+from ..core.fileio import atomic_write_bytes, atomic_write_json, atomic_write_text
 
 FILES = ("model.pt", "config.json", "metrics.json")
 MANIFEST = "MANIFEST.sha256"

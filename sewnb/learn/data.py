@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .errors import SewnbError
+from ..core.errors import SewnbError
 
 SPEC_SUFFIX = "_specification.json"
 SPLIT_FILES = ("GarmentCodeData_v2_official_train_valid_test_data_split.json", "sewnb_split.json")
@@ -108,7 +108,7 @@ class GCDDataset:
         return self.paths[sid]
 
     def load(self, sid: str):
-        from .pattern import load_pattern
+        from ..pattern import load_pattern
 
         p = load_pattern(self.paths[sid])
         p.name = sid
@@ -138,7 +138,7 @@ class GCDDataset:
 
     def body(self, sid: str) -> dict | None:
         """``<id>_body_measurements.yaml`` (None if absent)."""
-        from .garments.body_measurements import load_body
+        from ..garments.body_measurements import load_body
 
         p = self._sibling(sid, "_body_measurements.yaml")
         return load_body(p) if p.is_file() else None

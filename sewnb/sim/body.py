@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .errors import ConfigError, SewnbError
+from ..core.errors import ConfigError, SewnbError
 
 # GarmentCode's default body, ``mean_all.yaml`` (GarmentCode, Korosteleva & Sorkine-Hornung
 # 2023; shared/data/bodies/mean_all.yaml), cm and degrees.
@@ -53,7 +53,7 @@ N_LEVELS = 12
 APART_LEG_SPREAD = 4.5
 
 # Primitives of mean_all fitted by ``fit_to_mesh`` (see that function; cm). Regenerate with
-# ``python -c "import sewnb.body as b; b.print_fit()"`` when shared/data is present.
+# ``python -c "import sewnb.sim.body as b; b.print_fit()"`` when shared/data is present.
 FIT_MEAN_ALL = {
     'torso_y': [78.961, 151.355],
     'levels': [
@@ -363,8 +363,8 @@ class SDFGrid:
 
     @classmethod
     def cached(cls, key: str, spacing: float, bounds: np.ndarray, fn, cache: bool = True):
-        from .config import cache_dir
-        from .io_utils import atomic_open
+        from ..core.config import cache_dir
+        from ..core.fileio import atomic_open
 
         path = Path(cache_dir()) / "sdf" / f"{key}_h{spacing:g}.npz"
         if cache and path.exists():
@@ -393,8 +393,8 @@ class SDFGrid:
         outside the closed body is outside the body. Cached next to the grid."""
         if r <= 0 or self.closed_r >= r:
             return self
-        from .config import cache_dir
-        from .io_utils import atomic_open
+        from ..core.config import cache_dir
+        from ..core.fileio import atomic_open
 
         path = Path(cache_dir()) / "sdf" / f"{self.key}_h{self.spacing:g}_closed{r:g}.npz" if self.key else None
         if path is not None and path.exists():
@@ -403,7 +403,7 @@ class SDFGrid:
             return g
         import trimesh
 
-        from .spatial import kdtree
+        from ..core.spatial import kdtree
 
         V = self.values.astype(np.float64)
         sel = (V < r) & (V > -band)
@@ -508,7 +508,7 @@ class MeshBody:
         """Distance to dense surface samples, signed by the nearest sample's normal. Within
         ``band`` cm a dense KD-tree; farther a coarse one (a KD-tree query far from a surface
         sampled this densely is pathologically slow)."""
-        from .spatial import kdtree
+        from ..core.spatial import kdtree
 
         p = np.asarray(p, np.float64)
         pts, nrm = surface_samples(self.trimesh, n_samples, seed=0)
@@ -625,7 +625,7 @@ def project_to_zero(v: np.ndarray, sdf, grad, steps: int = 3) -> np.ndarray:
 
 # --------------------------------------------------------------------------- fitting & checks
 def mean_all_obj() -> Path | None:
-    from .config import shared_data_dir
+    from ..core.config import shared_data_dir
 
     d = shared_data_dir()
     p = d / "bodies" / "mean_all.obj" if d else None

@@ -61,7 +61,7 @@ class View:
 
 def decode_view(model, z: torch.Tensor, resolution: int = 96, mesh_resolution: int = 64) -> View:
     """Decode one latent (1, D): the two fields on a ``resolution``^2 grid, and its mesh."""
-    from .meshing import extract_meshes
+    from ..implicit.meshing import extract_meshes
 
     g = np.linspace(-1, 1, resolution)
     xy = np.stack(np.meshgrid(g, g), -1).reshape(1, -1, 2)
