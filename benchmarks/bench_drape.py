@@ -13,13 +13,15 @@ import time
 import numpy as np
 
 import sewnb
-from sewnb.sim import body as B
 from sewnb.core.config import shared_data_dir
-from sewnb.sim.drape import DrapeConfig, place_and_drape
+from sewnb.core.report import emit
+from sewnb.sim import body as B
+from sewnb.sim import body_fit
+from sewnb.sim.config import DrapeConfig
+from sewnb.sim.drape import place_and_drape
 from sewnb.sim.dsr import Thresholds, check
 from sewnb.sim.panel_mesh import garment_mesh
 from sewnb.sim.render import render
-from sewnb.core.report import emit
 
 
 def ten_panel_spec():
@@ -45,20 +47,20 @@ def main(argv=None):
     t = time.time()
     grid = body.grid(1.0)
     rows.append({"what": "body SDF grid 1 cm (cached after the first run)", "value": time.time() - t, "unit": "s"})
-    obj = B.mean_all_obj()
+    obj = body_fit.mean_all_obj()
     if obj is not None:
         import trimesh
 
         m = trimesh.load(obj, process=False)
         m.apply_scale(100.0)
-        s = B.compare_to_mesh(body, m)
+        s = body_fit.compare_to_mesh(body, m)
         rows.append({"what": "mean |sdf| of mean_all.obj surface, torso", "value": s["sdf_mean_torso"], "unit": "cm"})
         rows.append({"what": "mean |sdf| of mean_all.obj surface, all", "value": s["sdf_mean_all"], "unit": "cm"})
         apart = obj.parent / "mean_all_apart.obj"
         if apart.exists():  # the legs-apart pose (garments with pants) against GarmentCode's own
             ma = trimesh.load(apart, process=False, force="mesh")
             ma.apply_scale(100.0)
-            best, err = B.fit_leg_spread(ma)
+            best, err = body_fit.fit_leg_spread(ma)
             rows.append({"what": f"mean |sdf| of mean_all_apart.obj legs, Body.apart() ({B.APART_LEG_SPREAD} deg)",
                          "value": err[B.APART_LEG_SPREAD], "unit": "cm"})
             rows.append({"what": "  same, straight legs (0 deg)", "value": err[0.0], "unit": "cm"})

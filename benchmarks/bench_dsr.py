@@ -31,8 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sewnb.sim.dsr import KINDS, REGIONS, main_region
 from sewnb.core.report import emit
+from sewnb.sim.dsr import KINDS, REGIONS, main_region
 
 
 def family_of(spec: Path) -> str:
@@ -121,11 +121,11 @@ def main(argv=None):
                     help="a 'sewnb drape --json' file or '--rows' folder of another run of the same samples (repeatable): "
                          "print the garments gained and lost against it")
     args = ap.parse_args(argv)
-    from sewnb.commands.drape import find_specs
+    from sewnb.commands.drape import drape_specs
 
     res = read_reports(args.json)
     fam = {}
-    for s in find_specs(args.data):
+    for s in drape_specs(args.data):
         name = s.parent.name if s.name.endswith("_specification.json") else s.stem
         fam[name] = family_of(s)
     pen = [f"pen_{g}" for g in REGIONS]

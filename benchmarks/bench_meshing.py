@@ -22,19 +22,20 @@ import numpy as np
 import torch
 
 import sewnb
+from sewnb.core.report import emit
 from sewnb.implicit import fields as F
 from sewnb.implicit import meshing as M
-from sewnb.core.report import emit
 from sewnb.implicit.evaluate import MESH_DEFAULTS
 
 
 def mlp_field(batch: int, checkpoint: str | None):
-    from sewnb.models.vae import PanelVAE, build_vae
     from sewnb.implicit.train import preset_config
+    from sewnb.models.vae import PanelVAE, build_vae
 
     if checkpoint:
+        from sewnb.implicit import evaluate as vae_eval
+        from sewnb.implicit import train as vae_train
         from sewnb.learn import checkpoints
-        from sewnb.implicit import evaluate as vae_eval, train as vae_train
 
         vae, info = checkpoints.load(checkpoint, build_vae)
         files = spec_files()

@@ -24,8 +24,8 @@ def main(argv=None) -> int:
     from tqdm import tqdm
 
     from sewnb.core.config import shared_data_dir
-    from sewnb.pattern import load_pattern, save_pattern
     from sewnb.core.report import emit
+    from sewnb.pattern import load_pattern, save_pattern
 
     folders = [Path(f) for f in args.folders]
     if not folders:

@@ -20,7 +20,7 @@ Each spec is read by sewnb and written by ``save_pattern``; then pygarment's
   checks the sign conventions and the SVG arc radius scaling independently of sewnb.
 
 It also counts panels whose Euler angles read differently as Rx·Ry·Rz (``ambiguous_rotations``,
-informational: DESIGN.md §4 asks writers to avoid them).
+informational: docs/ARCHITECTURE.md §3 asks writers to avoid them).
 
 Exit code 0 when all agree. ``--json FILE`` writes the numbers.
 """
@@ -113,11 +113,11 @@ def main(argv=None) -> int:
     import numpy as np
     from scipy.spatial.transform import Rotation
 
-    from sewnb.commands.validate import find_specs
     from sewnb.core.config import shared_data_dir
-    from sewnb.pattern import load_pattern, save_pattern
-    from sewnb.pattern.geometry import curve_points
     from sewnb.core.report import emit
+    from sewnb.pattern import load_pattern, save_pattern
+    from sewnb.pattern.folders import find_specs
+    from sewnb.pattern.geometry import curve_points
 
     paths = args.paths
     if not paths:
@@ -129,7 +129,7 @@ def main(argv=None) -> int:
     if not Path(args.pyg_python).exists():
         print(f"pygarment interpreter {args.pyg_python} not found (see the module docstring)", file=sys.stderr)
         return 2
-    specs = find_specs(paths)
+    specs = find_specs(*paths)
     with tempfile.TemporaryDirectory(prefix="sewnb_pyg_") as tmp:
         patterns = {}
         for i, f in enumerate(specs):
@@ -150,7 +150,7 @@ def main(argv=None) -> int:
         renorm += r["renormalised"]
         for name, panel in p.panels.items():
             q = r["panels"][name]
-            # DESIGN.md §4: R = Rz·Ry·Rx (extrinsic 'xyz'); a rotation that differs under the other
+            # docs/ARCHITECTURE.md §3: R = Rz·Ry·Rx (extrinsic 'xyz'); a rotation that differs under the other
             # reading (Rx·Ry·Rz, intrinsic 'XYZ') is ambiguous between GarmentCode's conventions
             intrinsic = Rotation.from_euler("XYZ", panel.rotation, degrees=True).as_matrix()
             ambiguous += not np.allclose(panel.rotation_matrix(), intrinsic, atol=1e-9)

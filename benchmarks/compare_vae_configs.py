@@ -17,8 +17,9 @@ import json
 import time
 
 import sewnb
-from sewnb.implicit import evaluate as vae_eval, train as vae_train
 from sewnb.core.report import emit
+from sewnb.implicit import evaluate as vae_eval
+from sewnb.implicit import train as vae_train
 
 
 def parse_variant(text: str) -> tuple[str, dict]:

@@ -10,7 +10,7 @@ still cutting through a limb between them. This reads each ``OUT/<name>/<name>_s
 welded mesh the check saw), counts again with ``--points`` points, and prints per sample the two
 counts and the sample's failures with ``body_penetration`` decided by the recount (threshold
 ``dsr.Thresholds().body_edges``), then the DSR both ways. The body is the one ``drape`` used
-(``drape.drape_body``: legs apart for pants, mean_all otherwise; ``--body`` as for ``drape``).
+(``body.drape_body``: legs apart for pants, mean_all otherwise; ``--body`` as for ``drape``).
 """
 from __future__ import annotations
 
@@ -24,12 +24,11 @@ import numpy as np
 def main(argv=None):
     import trimesh
 
-    from sewnb.sim.body import load_body
-    from sewnb.sim.drape import DrapeConfig, drape_body
-    from sewnb.sim.dsr import Thresholds, crossing_edges, sample_name
-    from sewnb.pattern import load_pattern
+    from sewnb.commands.drape import drape_specs
     from sewnb.core.report import emit
-    from sewnb.commands.drape import find_specs
+    from sewnb.pattern import load_pattern
+    from sewnb.sim.body import drape_body, load_body
+    from sewnb.sim.dsr import Thresholds, crossing_edges, sample_name
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--data", required=True, help="the folder given to 'sewnb drape --data'")
@@ -44,13 +43,13 @@ def main(argv=None):
     th = Thresholds(resolution=args.resolution)
     base = load_body(args.body)
     grids, rows = {}, []
-    for spec in find_specs(args.data):
+    for spec in drape_specs(args.data):
         name = sample_name(spec)
         fails = rep.get(f"sample/{name}/failures")
         ply = Path(args.out) / name / f"{name}_sim.ply"
         if fails is None or not ply.exists():
             continue
-        body = drape_body(list(load_pattern(spec).panels), base, DrapeConfig())
+        body = drape_body(list(load_pattern(spec).panels), base)
         key = "given" if body is base else "legs apart"
         if key not in grids:
             grids[key] = body.grid(1.0)

@@ -19,8 +19,9 @@ import json
 import numpy as np
 
 import sewnb
-from sewnb.implicit import evaluate as vae_eval, train as vae_train
 from sewnb.core.report import emit
+from sewnb.implicit import evaluate as vae_eval
+from sewnb.implicit import train as vae_train
 
 DEFAULT_GRID = {"n_descent": [3, 6], "converge_tol": [0.03, 0.04, 0.05], "ridge_tol": [None, 0.005, 0.01]}
 

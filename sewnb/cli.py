@@ -1,6 +1,7 @@
 """``python -m sewnb <command>``.
 
-Commands live one per module in :mod:`sewnb.commands`; each module defines
+Commands live one per module in :mod:`sewnb.commands` (their shared options in
+:mod:`sewnb.commands._common`); each module defines
 ``register(subparsers)`` which adds its sub-parser and sets ``func`` (called with the parsed
 args, returning an exit code). Discovery is automatic, so adding a command touches one file.
 """
@@ -29,30 +30,6 @@ def build_parser() -> argparse.ArgumentParser:
         module = importlib.import_module(f"{commands.__name__}.{info.name}")
         module.register(sub)
     return parser
-
-
-def command_line() -> str:
-    """This process's command line as a user would type it (``python -m sewnb ...``)."""
-    import sys
-
-    if sys.argv[0].endswith("__main__.py"):
-        return "python -m sewnb " + " ".join(sys.argv[1:])
-    return " ".join(sys.argv)
-
-
-def add_json_option(p: argparse.ArgumentParser) -> None:
-    """``--json FILE``: every report command writes its numbers as flat JSON too."""
-    p.add_argument("--json", metavar="FILE", default=None, help="also write the numbers as flat JSON")
-
-
-def add_model_subcommands(p: argparse.ArgumentParser, models: dict, verb: str) -> None:
-    """``python -m sewnb <verb> <model> ...``: ``models`` maps a model name to
-    ``(add_arguments(parser), run(args))``; later milestones add their models to the dict."""
-    msub = p.add_subparsers(dest="model", metavar="<model>", required=True)
-    for name, (add, func) in models.items():
-        mp = msub.add_parser(name, help=f"{verb} the {name}")
-        add(mp)
-        mp.set_defaults(func=func)
 
 
 def main(argv=None) -> int:

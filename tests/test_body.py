@@ -4,9 +4,10 @@ import pytest
 import torch
 
 import sewnb
-from sewnb.sim import body as B
 from sewnb.core.errors import ConfigError
-
+from sewnb.sim import body as B
+from sewnb.sim import body_fit
+from sewnb.sim.sdf_grid import SDFGrid, surface_nets
 
 pytestmark = pytest.mark.usefixtures("module_cache")
 
@@ -71,7 +72,7 @@ def test_surface_nets_sphere():
     ax = np.arange(-12, 12.5, h)
     X, Y, Z = np.meshgrid(ax, ax, ax, indexing="ij")
     vals = np.sqrt(X**2 + Y**2 + Z**2) - 8.0
-    v, f = B.surface_nets(vals, (-12, -12, -12), h)
+    v, f = surface_nets(vals, (-12, -12, -12), h)
     r = np.linalg.norm(v, axis=1)
     assert abs(r.mean() - 8.0) < 0.2 and len(f) > 500
     import trimesh
@@ -94,14 +95,14 @@ def test_mesh_body_from_obj_in_metres(tmp_path):
 
 
 def test_fit_to_garmentcode_mean_all_under_2cm():
-    p = B.mean_all_obj()
+    p = body_fit.mean_all_obj()
     if p is None:
         pytest.skip("shared/data/bodies/mean_all.obj is absent (no GarmentCode body to compare with)")
     import trimesh
 
     m = trimesh.load(p, process=False)
     m.apply_scale(100.0)
-    stats = B.compare_to_mesh(B.Body(), m, n=5000)
+    stats = body_fit.compare_to_mesh(B.Body(), m, n=5000)
     assert stats["sdf_mean_torso"] < 2.0
     assert stats["sdf_mean_all"] < 2.0
 
@@ -119,16 +120,16 @@ def test_legs_apart_pose_turns_the_legs_out_about_the_hips():
 
 
 def test_legs_apart_matches_garmentcode_mean_all_apart():
-    p = B.mean_all_obj()
+    p = body_fit.mean_all_obj()
     if p is None or not (p.parent / "mean_all_apart.obj").exists():
         pytest.skip("shared/data/bodies/mean_all_apart.obj is absent (no GarmentCode body to compare with)")
     import trimesh
 
     m = trimesh.load(p.parent / "mean_all_apart.obj", process=False, force="mesh")
     m.apply_scale(100.0)
-    best, err = B.fit_leg_spread(m, angles=(B.APART_LEG_SPREAD - 1.0, B.APART_LEG_SPREAD, B.APART_LEG_SPREAD + 1.0), n=5000)
+    best, err = body_fit.fit_leg_spread(m, angles=(B.APART_LEG_SPREAD - 1.0, B.APART_LEG_SPREAD, B.APART_LEG_SPREAD + 1.0), n=5000)
     assert best == B.APART_LEG_SPREAD and err[best] < 1.0
-    assert B.compare_to_mesh(B.Body(), m, n=5000)["sdf_mean_legs"] > 1.5 * err[best]  # straight legs fit it worse
+    assert body_fit.compare_to_mesh(B.Body(), m, n=5000)["sdf_mean_legs"] > 1.5 * err[best]  # straight legs fit it worse
 
 
 def test_closing_fills_slits_narrower_than_twice_the_radius():
@@ -141,14 +142,14 @@ def test_closing_fills_slits_narrower_than_twice_the_radius():
     mid = np.array([[0.0, 0.0, 0.0]])
     for w, filled in ((2.0, True), (5.0, False)):
         ax = np.abs(pts[:, 0])
-        g = B.SDFGrid(np.maximum(w / 2 - ax, ax - w / 2 - 4.0).reshape(n, n, n), lo, h)
+        g = SDFGrid(np.maximum(w / 2 - ax, ax - w / 2 - 4.0).reshape(n, n, n), lo, h)
         c = g.closed(1.5)
         assert (c.values <= g.values + 1e-9).all() and c.closed_r == 1.5
         d, dc = g.query(mid, False)[0], c.query(mid, False)[0]
         assert d == pytest.approx(w / 2, abs=1e-6)
         assert (dc < 0) if filled else dc == pytest.approx(w / 2, abs=1e-3)
         assert c.closed(1.5) is c  # idempotent
-    plane = B.SDFGrid((pts[:, 1] - 0.25).reshape(n, n, n), lo, h)
+    plane = SDFGrid((pts[:, 1] - 0.25).reshape(n, n, n), lo, h)
     q = np.array([[1.0, 1.0, 0.5], [0.0, -0.6, 0.0]])
     assert np.allclose(plane.closed(1.5).query(q, False), plane.query(q, False), atol=1e-3)
 

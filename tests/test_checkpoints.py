@@ -4,8 +4,8 @@ import json
 import pytest
 import torch
 
-from sewnb.learn import checkpoints
 from sewnb.core.errors import CheckpointError
+from sewnb.learn import checkpoints
 
 
 def build(cfg):

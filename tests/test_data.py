@@ -4,10 +4,11 @@ import json
 import pytest
 
 from sewnb.core import config
-from sewnb.learn.data import GCDDataset, read_split
 from sewnb.core.errors import SewnbError
-from sewnb.pattern import save_pattern
 from sewnb.garments import generate_garment
+from sewnb.learn.data import GCDDataset
+from sewnb.pattern import save_pattern
+from sewnb.pattern.folders import read_split
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +39,7 @@ def test_reads_layout_and_splits(folder):
 def test_fingerprint_tracks_the_garments_not_the_location(folder, tmp_path):
     import shutil
 
-    from sewnb.learn.data import fingerprint
+    from sewnb.pattern.folders import fingerprint
 
     root, ids = folder
     copy = tmp_path / "copy"

@@ -6,14 +6,16 @@ import numpy as np
 import pytest
 import torch
 
-from sewnb.sim import body as B
-from sewnb.sim import drape as D
-from sewnb.sim import dsr
-from sewnb.sim import panel_mesh as pm
 from sewnb.core.errors import ConfigError
 from sewnb.pattern import Edge, Panel, Pattern, Stitch
+from sewnb.sim import body as B
+from sewnb.sim import cloth, config, dsr, elastic, energy
+from sewnb.sim import drape as D
+from sewnb.sim import panel_mesh as pm
+from sewnb.sim import placement as P
+from sewnb.sim.sdf_grid import SDFGrid
 
-FAR = B.SDFGrid(np.full((3, 3, 3), 100.0), np.array([-500.0, -500.0, -500.0]), 500.0)  # no body
+FAR = SDFGrid(np.full((3, 3, 3), 100.0), np.array([-500.0, -500.0, -500.0]), 500.0)  # no body
 
 
 pytestmark = pytest.mark.usefixtures("module_cache")
@@ -87,7 +89,7 @@ def edge_strain(gm, x):
 
 def test_hanging_square_settles_and_keeps_its_size():
     gm = hanging_square()
-    r = D.ClothSolver(gm, FAR, D.DrapeConfig(max_frames=400)).run()
+    r = cloth.ClothSolver(gm, FAR, config.DrapeConfig(max_frames=400)).run()
     assert r.static and not r.diverged
     strain = edge_strain(gm, r.x)
     assert 0.97 < strain.min() and strain.max() < 1.05
@@ -98,7 +100,7 @@ def test_hanging_square_settles_and_keeps_its_size():
 def test_no_closing_phase_for_a_garment_without_seams():
     """``min_close_frames = 0`` on a seamless panel: gravity from the first frame (this divided by
     zero once)."""
-    r = D.ClothSolver(hanging_square(), FAR, D.DrapeConfig(max_frames=20, min_close_frames=0)).run()
+    r = cloth.ClothSolver(hanging_square(), FAR, config.DrapeConfig(max_frames=20, min_close_frames=0)).run()
     assert r.frames == 20 and np.isfinite(r.x).all()
 
 
@@ -108,7 +110,7 @@ def test_tube_seams_close():
     pat = Pattern("tube", {"front": a, "back": b},
                   [Stitch(("front", 1), ("back", 3)), Stitch(("front", 3), ("back", 1))])
     gm = pm.garment_mesh(pat, 2.0)
-    r = D.ClothSolver(gm, FAR, D.DrapeConfig(gravity=0.0, max_frames=200)).run()
+    r = cloth.ClothSolver(gm, FAR, config.DrapeConfig(gravity=0.0, max_frames=200)).run()
     assert r.seam_gap_max < 0.1
     v, f, _ = gm.welded(r.x)
     assert len(v) == gm.n_vertices - len(gm.seams)
@@ -127,7 +129,7 @@ def waist_skirt():
 
 def test_drape_on_body_reports_no_penetration():
     gm, grid = waist_skirt()
-    r = D.ClothSolver(gm, grid, D.DrapeConfig(resolution=3.0, max_frames=300)).run()
+    r = cloth.ClothSolver(gm, grid, config.DrapeConfig(resolution=3.0, max_frames=300)).run()
     row = dsr.check(gm, r, grid)
     assert row["body_edges"] <= dsr.Thresholds(3.0).body_edges
     assert "seams_open" not in row["failures"] and "diverged" not in row["failures"]
@@ -153,11 +155,11 @@ def test_stitched_pairs_that_close_after_the_closing_phase_are_welded():
     gm, grid = waist_skirt()
     gaps = {}
     for every in (0, 30):
-        cfg = D.DrapeConfig(resolution=3.0, max_frames=300, min_close_frames=1, close_speed=100.0, reweld_every=every,
+        cfg = config.DrapeConfig(resolution=3.0, max_frames=300, min_close_frames=1, close_speed=100.0, reweld_every=every,
                             weld_all=False)
-        r = D.ClothSolver(gm, grid, cfg).run()
+        r = cloth.ClothSolver(gm, grid, cfg).run()
         assert r.static
-        gaps[every] = np.linalg.norm(D.ClothSolver(gm, grid, cfg).A @ r.x, axis=1)
+        gaps[every] = np.linalg.norm(cloth.ClothSolver(gm, grid, cfg).A @ r.x, axis=1)
     assert (gaps[0] > 1e-6).all() and np.abs(gaps[30]).max() == 0.0
 
 
@@ -167,8 +169,8 @@ def test_weld_all_welds_the_pairs_still_apart_when_closing_ends():
     even with no later reweld; the skirt still settles on the body."""
     gm, grid = waist_skirt()
     kw = dict(resolution=3.0, max_frames=300, min_close_frames=1, close_speed=100.0, reweld_every=0)
-    r = D.ClothSolver(gm, grid, D.DrapeConfig(weld_all=True, **kw)).run()
-    assert r.seam_gap_closed > 2 * D.DrapeConfig().weld_distance  # apart when closing ended
+    r = cloth.ClothSolver(gm, grid, config.DrapeConfig(weld_all=True, **kw)).run()
+    assert r.seam_gap_closed > 2 * config.DrapeConfig().weld_distance  # apart when closing ended
     assert r.static and r.seam_gap_max == 0.0
     row = dsr.check(gm, r, grid)
     assert row["failures"] == [], row
@@ -178,7 +180,7 @@ def test_nan_is_reported_as_diverged_never_success():
     gm = hanging_square(h=4.0)
     x0 = gm.x0.copy()
     x0[3] = np.nan
-    r = D.ClothSolver(gm, FAR, D.DrapeConfig(max_frames=20)).run(x0=x0)
+    r = cloth.ClothSolver(gm, FAR, config.DrapeConfig(max_frames=20)).run(x0=x0)
     assert r.diverged and not r.static
     row = dsr.check(gm, r, FAR)
     assert row["failures"] == ["diverged"]
@@ -190,7 +192,7 @@ def test_penetrating_and_self_intersecting_garments_fail():
     grid = b.grid(2.0)
     through = rect("through", 60, 20, T=(-30, 100, 0))  # a sheet cutting through the torso
     gm = pm.garment_mesh(Pattern("p", {"through": through}, []), 2.0)
-    res = D.DrapeResult(gm.x0, 10, True, False, 0.0, 0.0, 0.0, [], np.zeros(gm.n_vertices, bool))
+    res = cloth.DrapeResult(gm.x0, 10, True, False, 0.0, 0.0, 0.0, [], np.zeros(gm.n_vertices, bool))
     row = dsr.check(gm, res, grid)
     assert row["body_edges"] > dsr.Thresholds(2.0).body_edges and "body_penetration" in row["failures"]
     s1 = rect("s1", 20, 20, T=(-10, 0, 0))
@@ -201,7 +203,7 @@ def test_penetrating_and_self_intersecting_garments_fail():
     # the start (gm.x0, after any pre-wrap) is counted too: crossed there, apart at the end
     apart = gm2.x0.copy()
     apart[gm2.panel_of_vertex == 1, 0] += 40.0
-    res2 = D.DrapeResult(apart, 10, True, False, 0.0, 0.0, 0.0, [], np.zeros(gm2.n_vertices, bool))
+    res2 = cloth.DrapeResult(apart, 10, True, False, 0.0, 0.0, 0.0, [], np.zeros(gm2.n_vertices, bool))
     row2 = dsr.check(gm2, res2, FAR)
     assert row2["self_edges"] == 0 and row2["self_edges_start"] == dsr.self_intersections(gm2.x0, gm2.faces) > 10
     assert "self_intersection" not in row2["failures"]
@@ -214,7 +216,7 @@ def test_crossing_counts_scale_with_one_over_the_resolution():
     lo, h = np.array([-20.0, 80.0, -20.0]), 0.5
     ax = [lo[i] + h * np.arange(81) for i in range(3)]
     P = np.stack(np.meshgrid(*ax, indexing="ij"), -1)
-    cylinder = B.SDFGrid(np.hypot(P[..., 0], P[..., 2]) - 6.0, lo, h)
+    cylinder = SDFGrid(np.hypot(P[..., 0], P[..., 2]) - 6.0, lo, h)
     sheet = rect("sheet", 30, 30, T=(-15, 85, 1.0))
     counts = {}
     for res in (1.0, 2.0, 3.0):
@@ -233,7 +235,7 @@ def test_more_points_per_edge_see_a_stretched_edge_clip_a_thin_rod():
     lo, h = np.array([-10.0, -10.0, -10.0]), 0.1
     ax = [lo[i] + h * np.arange(201) for i in range(3)]
     P = np.stack(np.meshgrid(*ax, indexing="ij"), -1)
-    rod = B.SDFGrid(np.hypot(P[..., 0] - 1.25, P[..., 1]) - 0.6, lo, h)  # axis along z, at x = 1.25
+    rod = SDFGrid(np.hypot(P[..., 0] - 1.25, P[..., 1]) - 0.6, lo, h)  # axis along z, at x = 1.25
     v = np.array([[-5.0, 0.0, 0.0], [5.0, 0.0, 0.0], [0.0, 5.0, 0.0]])
     f = np.array([[0, 1, 2]])
     assert len(dsr.crossing_edges(v, f, rod, 0.1)) == 0
@@ -269,7 +271,7 @@ def test_a_garment_that_fell_off_the_body_fails_as_slid_off():
     gm = pm.garment_mesh(Pattern("p", {"top": top}, []), 2.0)
     for fall, failed in ((60.0, True), (5.0, False)):
         x = gm.x0 - np.array([0.0, fall, 0.0])
-        res = D.DrapeResult(x, 300, True, False, 0.0, 0.0, 0.0, [], np.zeros(gm.n_vertices, bool))
+        res = cloth.DrapeResult(x, 300, True, False, 0.0, 0.0, 0.0, [], np.zeros(gm.n_vertices, bool))
         row = dsr.check(gm, res, grid)
         assert row["drop_cm"] == pytest.approx(fall)
         assert ("slid_off" in row["failures"]) is failed
@@ -293,17 +295,17 @@ def test_drape_config_passes_its_wrap_settings_to_the_prewrap(monkeypatch):
     monkeypatch.setattr(D, "prewrap", fake_prewrap)
     monkeypatch.setattr(D, "ClothSolver", FakeSolver)
     gm = hanging_square()
-    assert D.place_and_drape(gm, None, FAR, D.DrapeConfig(max_lift=3.0, armhole_bend=5.0)) == (gm, "ran")
+    assert D.place_and_drape(gm, None, FAR, config.DrapeConfig(max_lift=3.0, armhole_bend=5.0)) == (gm, "ran")
     assert seen["wrap"].max_lift == 3.0 and seen["wrap"].armhole_bend == 5.0
-    assert D.DrapeConfig().max_lift == D.WrapConfig().max_lift
+    assert config.DrapeConfig().max_lift == P.WrapConfig().max_lift
 
 
 def test_strain_target_clamps_the_principal_stretches():
     """``compression = 1`` is the polar rotation; below 1 the target keeps F's singular vectors
     with its stretches clamped to [compression, 1] (SVD as the reference)."""
     F = np.random.default_rng(3).normal(size=(64, 3, 2))
-    assert np.allclose(D.strain_target(F, 1.0), D.polar_rotation(F))
-    T = D.strain_target(F, 0.7)
+    assert np.allclose(elastic.strain_target(F, 1.0), elastic.polar_rotation(F))
+    T = elastic.strain_target(F, 0.7)
     for f, t in zip(F, T):
         U, S, Vt = np.linalg.svd(f, full_matrices=False)
         assert np.allclose(t, U @ np.diag(np.clip(S, 0.7, 1.0)) @ Vt, atol=1e-9)
@@ -317,13 +319,13 @@ def test_compression_tolerant_energy_is_the_distance_to_the_strain_target():
     rest = torch.tensor(gm.rest2d, dtype=torch.float64)
     flat = np.c_[gm.rest2d, np.zeros(len(gm.rest2d))]
     for comp in (1.0, 0.7):
-        cfg = D.DrapeConfig(resolution=3.0, compression=comp, gravity=0.0, bend=0.0, seam=0.0)
-        model = D.EnergyModel(gm, FAR, cfg)
+        cfg = config.DrapeConfig(resolution=3.0, compression=comp, gravity=0.0, bend=0.0, seam=0.0)
+        model = energy.EnergyModel(gm, FAR, cfg)
         for scale in ((0.8, 1.0), (1.0, 1.3), (0.5, 1.2)):
             x = flat * np.array([scale[0], scale[1], 1.0])
-            B, area, _ = D.rest_terms(rest, model.faces)
+            B, area, _ = elastic.rest_terms(rest, model.faces)
             Fd = torch.einsum("tvk,tvi->tki", torch.tensor(x)[model.faces], B).numpy()
-            want = cfg.stretch * float((area.numpy() * ((Fd - D.strain_target(Fd, comp)) ** 2).sum((1, 2))).sum())
+            want = cfg.stretch * float((area.numpy() * ((Fd - elastic.strain_target(Fd, comp)) ** 2).sum((1, 2))).sum())
             got = float(model(torch.tensor(x), rest))
             assert got == pytest.approx(want, rel=1e-6, abs=1e-6)
             if comp < 1.0 and scale == (0.8, 1.0):
@@ -334,11 +336,11 @@ def test_compression_tolerant_energy_is_the_distance_to_the_strain_target():
 def test_implicit_gradient_matches_finite_differences(compression):
     torch.set_default_dtype(torch.float32)
     gm = hanging_square(h=6.0, size=12, angle=-60.0)
-    cfg = D.DrapeConfig(resolution=6.0, max_frames=150, compression=compression)
-    r = D.ClothSolver(gm, FAR, cfg).run()
-    model = D.EnergyModel(gm, FAR, cfg, anchors=gm.attach, anchor_pos=r.x)
+    cfg = config.DrapeConfig(resolution=6.0, max_frames=150, compression=compression)
+    r = cloth.ClothSolver(gm, FAR, cfg).run()
+    model = energy.EnergyModel(gm, FAR, cfg, anchors=gm.attach, anchor_pos=r.x)
     X = torch.tensor(gm.rest2d, dtype=torch.float64, requires_grad=True)
-    xs = D.equilibrium(model, X, r.x, max_iter=60, tol=1e-6)
+    xs = energy.equilibrium(model, X, r.x, max_iter=60, tol=1e-6)
     w = torch.tensor(np.random.default_rng(0).standard_normal(xs.shape))
     (xs * w).sum().backward()
     g = X.grad.numpy()
@@ -350,7 +352,7 @@ def test_implicit_gradient_matches_finite_differences(compression):
         for s in (1, -1):
             Xp = X.detach().clone()
             Xp[vi, ci] += s * eps
-            xp = D.minimize(model, xs, Xp, max_iter=60, tol=1e-6)
+            xp = energy.minimize(model, xs, Xp, max_iter=60, tol=1e-6)
             vals.append(float((xp * w).sum()))
         fd = (vals[0] - vals[1]) / (2 * eps)
         assert fd == pytest.approx(g[vi, ci], rel=2e-3, abs=2e-3 * np.abs(g).max())
@@ -363,7 +365,7 @@ def test_drape_file_on_a_real_garment(tmp_path):
     if d is None:
         pytest.skip("shared/data is absent: no real GarmentCode patterns to drape")
     spec = d / "gcd_samples" / "rand_1MDU61713G" / "rand_1MDU61713G_specification.json"
-    row = dsr.drape_file(spec, cfg=D.DrapeConfig(resolution=5.0, max_frames=150), out_dir=tmp_path,
+    row = dsr.drape_file(spec, cfg=config.DrapeConfig(resolution=5.0, max_frames=150), out_dir=tmp_path,
                          grid_spacing=2.0)
     assert "build" not in row["failures"] and "diverged" not in row["failures"]
     assert (tmp_path / "rand_1MDU61713G" / "rand_1MDU61713G_sim.ply").exists()
@@ -442,7 +444,7 @@ def test_self_repulsion_separates_layers_and_spares_mesh_neighbours():
     lo = rect("lo", 20, 20, T=(-10, 100.0, 10), R=(-90, 0, 0))
     hi = rect("hi", 20, 20, T=(-10, 100.6, 10), R=(-90, 0, 0))  # a layer 0.6 cm above
     gm = pm.garment_mesh(Pattern("two", {"lo": lo, "hi": hi}, []), 2.0)
-    sol = D.ClothSolver(gm, FAR, D.DrapeConfig(self_distance=1.5))
+    sol = cloth.ClothSolver(gm, FAR, config.DrapeConfig(self_distance=1.5))
     x = gm.x0.copy()
     for _ in range(10):
         x = sol.self_repel(x)
@@ -451,8 +453,8 @@ def test_self_repulsion_separates_layers_and_spares_mesh_neighbours():
     assert np.abs(x[:, [0, 2]] - gm.x0[:, [0, 2]]).max() < 1e-6  # only along the normal
     one = pm.garment_mesh(Pattern("one", {"lo": lo}, []), 2.0)
     y = one.x0.copy()
-    assert np.array_equal(D.ClothSolver(one, FAR, D.DrapeConfig(self_distance=1.5)).self_repel(y), y)
-    r = D.ClothSolver(gm, FAR, D.DrapeConfig(gravity=0.0, max_frames=30)).run()
+    assert np.array_equal(cloth.ClothSolver(one, FAR, config.DrapeConfig(self_distance=1.5)).self_repel(y), y)
+    r = cloth.ClothSolver(gm, FAR, config.DrapeConfig(gravity=0.0, max_frames=30)).run()
     assert r.x[top, 1].min() - r.x[~top, 1].max() > 1.0  # the solver keeps them apart too
 
 
@@ -466,7 +468,7 @@ def test_sided_self_repulsion_puts_a_crossed_layer_back_on_its_side():
     crossed = gm.x0.copy()
     crossed[top, 1] -= 1.0  # 0.4 cm below the lower layer now
     for sided, above in ((True, True), (False, False)):
-        sol = D.ClothSolver(gm, FAR, D.DrapeConfig(self_distance=1.5, self_sided=sided))
+        sol = cloth.ClothSolver(gm, FAR, config.DrapeConfig(self_distance=1.5, self_sided=sided))
         x = crossed.copy()
         for _ in range(10):
             x = sol.self_repel(x, gm.x0)
@@ -480,7 +482,7 @@ def baked_grid(fn, lo=(-30.0, 80.0, -30.0), hi=(30.0, 150.0, 30.0), h=1.0):
     n = np.round((hi - lo) / h).astype(int) + 1
     axes = [lo[i] + h * np.arange(n[i]) for i in range(3)]
     pts = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
-    return B.SDFGrid(fn(pts).reshape(tuple(n)), lo, h)
+    return SDFGrid(fn(pts).reshape(tuple(n)), lo, h)
 
 
 def test_resting_vertices_slide_instead_of_sticking():
@@ -489,15 +491,15 @@ def test_resting_vertices_slide_instead_of_sticking():
     cannot tunnel through a limb) used to send it back to where it started, pinning it."""
     gm = hanging_square()
     grid = baked_grid(lambda p: p[:, 1] - 100.0)  # the half-space y < 100
-    eps = D.DrapeConfig().thickness
+    eps = config.DrapeConfig().thickness
     start = np.array([[0.0, 100.0 + eps, 0.0]])
     moved = np.array([[1.0, 99.9, 0.0]])  # 1 cm along the surface, ending 0.1 cm inside the body
     for margin, x_end in ((0.0, 0.0), (0.25, 1.0)):
-        sol = D.ClothSolver(gm, grid, D.DrapeConfig(ccd_margin=margin))
+        sol = cloth.ClothSolver(gm, grid, config.DrapeConfig(ccd_margin=margin))
         x, _ = sol._collide(moved.copy(), start, grid.query(start, with_grad=False), 0.0, rows=[0])
         assert x[0, 1] == pytest.approx(100.0 + eps, abs=1e-6) and x[0, 0] == pytest.approx(x_end, abs=1e-6)
     far = np.array([[0.0, 101.9, 0.0]])  # from 0.4 cm outside the offset (> ccd_margin): stopped where it crossed
-    sol = D.ClothSolver(gm, grid, D.DrapeConfig(ccd_margin=0.25))
+    sol = cloth.ClothSolver(gm, grid, config.DrapeConfig(ccd_margin=0.25))
     x, _ = sol._collide(np.array([[1.0, 98.0, 0.0]]), far, grid.query(far, with_grad=False), 0.0, rows=[0])
     assert x[0, 1] == pytest.approx(100.0 + eps, abs=1e-6) and 0.0 < x[0, 0] < 0.5
 
@@ -512,24 +514,24 @@ def test_seams_blocked_by_a_shallow_ridge_pass_through_it():
     gm = pm.garment_mesh(pat, 2.0)
     for half, passes in ((2.0, True), (8.0, False)):
         grid = baked_grid(lambda p, half=half: np.abs(p[:, 2]) - half)  # a slab |z| < half between the panels
-        ids = D.ClothSolver(gm, grid, D.DrapeConfig(seam_pass_depth=4.0)).shallow_seam_vertices(gm.x0)
+        ids = cloth.ClothSolver(gm, grid, config.DrapeConfig(seam_pass_depth=4.0)).shallow_seam_vertices(gm.x0)
         assert np.array_equal(ids, np.unique(gm.seams)) if passes else len(ids) == 0
 
 
 def test_garments_with_pants_are_draped_on_the_legs_apart_body(tmp_path):
     """GarmentCodeData's rule (its sampler's ``has_pants``): pants go on ``mean_all_apart``."""
     body = B.Body()
-    assert D.has_pants(["pant_f_l", "wb_front"]) and not D.has_pants(["skirt_front", "left_ftorso"])
-    apart = D.drape_body(["pant_f_l", "pant_b_l"], body)
-    assert apart.leg_spread == B.APART_LEG_SPREAD and D.drape_body(["pant_f_l"], apart) is apart
-    assert D.drape_body(["skirt_front"], body) is body
-    assert D.drape_body(["pant_f_l"], body, D.DrapeConfig(pants_apart=False)) is body
+    assert B.has_pants(["pant_f_l", "wb_front"]) and not B.has_pants(["skirt_front", "left_ftorso"])
+    apart = B.drape_body(["pant_f_l", "pant_b_l"], body)
+    assert apart.leg_spread == B.APART_LEG_SPREAD and B.drape_body(["pant_f_l"], apart) is apart
+    assert B.drape_body(["skirt_front"], body) is body
+    assert B.drape_body(["pant_f_l"], body, pants_apart=False) is body
     import trimesh
 
     path = tmp_path / "box.obj"
     trimesh.creation.box((40.0, 170.0, 30.0)).export(path)
     mesh_body = B.load_body(path)
-    assert D.drape_body(["pant_f_l"], mesh_body) is mesh_body  # a mesh cannot be re-posed
+    assert B.drape_body(["pant_f_l"], mesh_body) is mesh_body  # a mesh cannot be re-posed
 
 
 def test_vertices_starting_deep_inside_pass_through_while_the_seams_close():
@@ -543,7 +545,7 @@ def test_vertices_starting_deep_inside_pass_through_while_the_seams_close():
     grid = baked_grid(lambda p: np.abs(p[:, 2]) - 6.0)  # the slab |z| < 6
     is_back = gm.panel_of_vertex == gm.panel_names.index("back")
     for depth, through in ((1.5, True), (0.0, False)):
-        r = D.ClothSolver(gm, grid, D.DrapeConfig(gravity=0.0, max_frames=60, free_depth=depth)).run()
+        r = cloth.ClothSolver(gm, grid, config.DrapeConfig(gravity=0.0, max_frames=60, free_depth=depth)).run()
         assert (grid.query(r.x, with_grad=False) > 0).all()
         assert (r.x[is_back, 2] > 6.0).all() if through else (r.x[is_back, 2] < -6.0).any()
 
@@ -551,12 +553,12 @@ def test_vertices_starting_deep_inside_pass_through_while_the_seams_close():
 def test_sleeves_and_cuffs_get_the_thin_contact_offset():
     panels = {n: rect(n, 10, 10, T=(0, 100 + 12 * i, 0)) for i, n in enumerate(["left_sleeve_f", "right_cuff", "pant_l_cuff_f", "front"])}
     gm = pm.garment_mesh(Pattern("p", panels, []), 2.0)
-    cfg = D.DrapeConfig(thickness=1.5, sleeve_thickness=0.5)
-    eps = D.contact_offsets(gm, cfg)
+    cfg = config.DrapeConfig(thickness=1.5, sleeve_thickness=0.5)
+    eps = P.contact_offsets(gm, cfg)
     want = {"left_sleeve_f": 0.5, "right_cuff": 0.5, "pant_l_cuff_f": 1.5, "front": 1.5}
     for i, n in enumerate(gm.panel_names):
         assert np.all(eps[gm.panel_of_vertex == i] == want[n])  # nothing stitched: no ramp
-    assert np.array_equal(D.ClothSolver(gm, FAR, cfg).eps, eps)
+    assert np.array_equal(cloth.ClothSolver(gm, FAR, cfg).eps, eps)
 
 
 def test_contact_offset_ramps_up_from_a_stitched_sleeve():
@@ -566,8 +568,8 @@ def test_contact_offset_ramps_up_from_a_stitched_sleeve():
                         "front": rect("front", 20, 10, T=(10, 100, 0))},
                   [Stitch(("left_sleeve_f", 1), ("front", 3))])
     gm = pm.garment_mesh(pat, 2.0)
-    cfg = D.DrapeConfig(thickness=1.5, sleeve_thickness=0.5, offset_ramp=0.25)
-    eps = D.contact_offsets(gm, cfg)
+    cfg = config.DrapeConfig(thickness=1.5, sleeve_thickness=0.5, offset_ramp=0.25)
+    eps = P.contact_offsets(gm, cfg)
     front = gm.panel_of_vertex == gm.panel_names.index("front")
     u = gm.rest2d[front, 0] - gm.rest2d[front, 0].min()  # cm from the stitched edge
     assert np.all(eps[~front] == 0.5)
@@ -576,7 +578,7 @@ def test_contact_offset_ramps_up_from_a_stitched_sleeve():
     assert np.all(eps[front] >= np.minimum(1.5, 0.5 + 0.25 * u) - 1e-9)
     assert np.all(eps[front] <= np.minimum(1.5, 0.5 + 0.25 * 1.2 * u + 0.25) + 1e-9)
     assert np.all(eps[front][u > 6.0] == 1.5)
-    assert np.array_equal(D.contact_offsets(gm, D.DrapeConfig(offset_ramp=0.0)), np.where(front, 1.5, 0.5))
+    assert np.array_equal(P.contact_offsets(gm, config.DrapeConfig(offset_ramp=0.0)), np.where(front, 1.5, 0.5))
 
 
 def _sheet_through_rod():
@@ -586,7 +588,7 @@ def _sheet_through_rod():
     n = np.array([121, 41, 121])
     ax = [lo[i] + h * np.arange(n[i]) for i in range(3)]
     P = np.stack(np.meshgrid(*ax, indexing="ij"), -1)
-    rod = B.SDFGrid(np.hypot(P[..., 1] - 100.0, P[..., 2] - 1.23) - 0.4, lo, h)
+    rod = SDFGrid(np.hypot(P[..., 1] - 100.0, P[..., 2] - 1.23) - 0.4, lo, h)
     sheet = rect("sheet", 20, 20, T=(-10, 100.0, 10), R=(-90, 0, 0))
     return sheet, rod, pm.garment_mesh(Pattern("s", {"sheet": sheet}, []), 2.0)
 
@@ -600,8 +602,8 @@ def test_edge_contact_lifts_cloth_edges_off_a_limb_thinner_than_the_mesh():
     before = dsr.body_crossings(x, gm.faces, rod, 0.0)
     assert before > 0
     kw = dict(thickness=0.1, sleeve_thickness=0.1, body_closing=0.0)
-    off = D.ClothSolver(gm, rod, D.DrapeConfig(edge_contact=-1.0, **kw))
-    on = D.ClothSolver(gm, rod, D.DrapeConfig(edge_contact=0.05, **kw))
+    off = cloth.ClothSolver(gm, rod, config.DrapeConfig(edge_contact=-1.0, **kw))
+    on = cloth.ClothSolver(gm, rod, config.DrapeConfig(edge_contact=0.05, **kw))
     y_off, y_on = x.copy(), x.copy()
     for _ in range(10):
         y_off = off._collide(y_off, y_off)[0]
@@ -619,7 +621,7 @@ def test_edge_contact_forces_make_the_solve_itself_clear_a_thin_limb():
     solve's own result clear of the rod, so the post-projection (:meth:`edge_contact`) has
     nothing left to do; at the start 20 edges cross it."""
     sheet, rod, gm = _sheet_through_rod()
-    S = D.ClothSolver(gm, rod, D.DrapeConfig(edge_contact=0.05, thickness=0.1, sleeve_thickness=0.1, body_closing=0.0))
+    S = cloth.ClothSolver(gm, rod, config.DrapeConfig(edge_contact=0.05, thickness=0.1, sleeve_thickness=0.1, body_closing=0.0))
     y = gm.x0 + np.array([0.0, 0.05, 0.0])
     mh = (S.mass / S.h**2)[:, None]
     fe, r = np.zeros(len(S.edges())), np.zeros_like(y)
@@ -641,7 +643,7 @@ def test_strain_limiting_pulls_an_overstretched_corner_back():
     bring every triangle back near ``max_stretch``, and cloth far from it is not touched. Off
     (the default), the drape does not call it."""
     gm = pm.garment_mesh(Pattern("s", {"sheet": rect("sheet", 20, 20)}, []), 2.0)
-    S = D.ClothSolver(gm, FAR, D.DrapeConfig(max_stretch=1.2))
+    S = cloth.ClothSolver(gm, FAR, config.DrapeConfig(max_stretch=1.2))
     x = gm.x0.copy()
     k = int(np.argmin(np.linalg.norm(gm.rest2d, axis=1)))  # the corner at the origin
     x[k] -= np.array([6.0, 6.0, 0.0]) / np.sqrt(2.0)
@@ -654,14 +656,14 @@ def test_strain_limiting_pulls_an_overstretched_corner_back():
     assert np.abs(y[far] - x[far]).max() == 0.0
     rigid = gm.x0 + 3.0
     assert np.array_equal(S.limit_strain(rigid), rigid)  # nothing stretched: unchanged
-    assert D.DrapeConfig().max_stretch == 0.0
+    assert config.DrapeConfig().max_stretch == 0.0
 
 
 def strip_over_bar(front, back, width=16.0, r=3.0, h=2.0):
     """A strip hung over a horizontal bar of radius ``r`` (axis x, at y = 110, z = 0): ``front``
     cm of it hang at +z, ``back`` at -z (lengths include half the turn over the bar each)."""
     gm = pm.garment_mesh(Pattern("strip", {"strip": rect("strip", width, front + back)}, []), h)
-    R = r + D.DrapeConfig().thickness + 0.05
+    R = r + config.DrapeConfig().thickness + 0.05
     u, v = gm.rest2d[:, 0], gm.rest2d[:, 1]
     s = v - back + np.pi * R / 2  # arc length from where the back leaves the bar: 0 .. pi R on it
     th = np.clip(s / R, 0.0, np.pi)
@@ -685,9 +687,9 @@ def test_contact_forces_carry_a_strip_over_a_bar_by_the_capstan_law():
     out = {}
     for mu, h in ((0.9, 1.9), (0.9, 2.0), (0.9, 2.1), (0.2, 2.0)):
         gm, grid = strip_over_bar(30.0, 12.0, h=h)
-        cfg = D.DrapeConfig(friction=mu, contact_forces=True, bend=1e3, max_frames=400, min_close_frames=0,
+        cfg = config.DrapeConfig(friction=mu, contact_forces=True, bend=1e3, max_frames=400, min_close_frames=0,
                             weld_distance=0.0, prewrap=False, substeps=2)
-        r = D.ClothSolver(gm, grid, cfg).run()
+        r = cloth.ClothSolver(gm, grid, cfg).run()
         out[mu, h] = (r, float(gm.x0[:, 1].mean() - r.x[:, 1].mean()), float(edge_strain(gm, r.x).max()))
     for h in (1.9, 2.0, 2.1):
         held, drop, smax = out[0.9, h]

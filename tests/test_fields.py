@@ -6,8 +6,8 @@ import pytest
 import torch
 from shapely.geometry import Point, Polygon
 
-from sewnb.implicit import fields as F
 from sewnb.core.errors import ConfigError
+from sewnb.implicit import fields as F
 
 
 def random_polygon(rng, n):
@@ -164,9 +164,8 @@ def test_fields_widget_reacts_to_controls():
     import matplotlib
 
     matplotlib.use("Agg")
-    from sewnb.widgets.fields import fields_widget
-
     from sewnb.pattern import Edge, Panel
+    from sewnb.widgets.fields import fields_widget
 
     cuff = Panel("cuff", np.array([[0, 0], [12.0, 0], [12.0, 6.0], [0, 6.0]]), [Edge(i, (i + 1) % 4) for i in range(4)])
     panels = {"demo": F.demo_panel(), "small": cuff}

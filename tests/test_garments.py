@@ -6,12 +6,22 @@ import numpy as np
 import pytest
 
 from sewnb.core.errors import ConfigError
-from sewnb.garments import FAMILIES, default_design, generate_garment, load_design, mean_body, sample_body, sample_design, sample_garment, save_design
+from sewnb.garments import (
+    FAMILIES,
+    default_design,
+    generate_garment,
+    load_design,
+    mean_body,
+    sample_body,
+    sample_design,
+    sample_garment,
+    save_design,
+)
 from sewnb.garments.builder import split_curve
 from sewnb.garments.checks import garment_problems, stitch_table
 from sewnb.garments.skirts import gore_angles
-from sewnb.pattern import load_pattern, pattern_to_dict, save_pattern
 from sewnb.pattern import geometry as G
+from sewnb.pattern import load_pattern, pattern_to_dict, save_pattern
 
 
 @pytest.fixture(scope="module")
@@ -155,8 +165,8 @@ def test_checks_agree_with_real_garmentcode():
     """The seam checks pass GarmentCode's own patterns: loop direction on every panel, the
     orientation on almost every stitch (its short back-sleeve pieces are placed loosely)."""
     from sewnb.core import config
-    from sewnb.learn.data import GCDDataset
     from sewnb.garments.checks import loop_direction_problems
+    from sewnb.learn.data import GCDDataset
 
     shared = config.shared_data_dir()
     if shared is None:
@@ -182,7 +192,7 @@ def test_extreme_necklines_and_armholes_stay_simple(neckline):
 
 
 def test_bad_design_and_body_files_name_the_file(tmp_path):
-    from sewnb.garments import load_body
+    from sewnb.garments import load_measurements
 
     bad = tmp_path / "x_design_params.yaml"
     bad.write_text("design:\n  skirt:\n    n_gores: 99\n")
@@ -191,10 +201,10 @@ def test_bad_design_and_body_files_name_the_file(tmp_path):
     body = tmp_path / "x_body_measurements.yaml"
     body.write_text("body:\n  height: tall\n")
     with pytest.raises(ConfigError, match="x_body_measurements.yaml"):
-        load_body(body)
+        load_measurements(body)
     from sewnb.core import config
 
     shared = config.shared_data_dir()
     if shared is not None:  # the embedded mean_all equals GarmentCode's file, derived keys included
-        real = load_body(shared / "bodies" / "mean_all_body_measurements_with_derived.yaml")
+        real = load_measurements(shared / "bodies" / "mean_all_body_measurements_with_derived.yaml")
         assert all(real[k] == pytest.approx(v) for k, v in mean_body().items())

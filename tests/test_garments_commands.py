@@ -4,11 +4,11 @@ import json
 
 import pytest
 
-from sewnb.core import config
 from sewnb.cli import main
 from sewnb.commands.generate import generate
-from sewnb.learn.data import GCDDataset
+from sewnb.core import config
 from sewnb.garments.stats import garment_type
+from sewnb.learn.data import GCDDataset
 
 
 def _files(root):

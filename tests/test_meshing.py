@@ -5,6 +5,9 @@ import torch
 from shapely.geometry import Polygon
 
 from sewnb.core import config
+from sewnb.implicit import differentiable as DV
+from sewnb.implicit import endpoints as EP
+from sewnb.implicit import field_eval as FE
 from sewnb.implicit import fields as F
 from sewnb.implicit import meshing as M
 from sewnb.implicit.edge_fit import curve_error, fit_edge
@@ -37,7 +40,7 @@ def test_exact_field_meshes_random_polygons():
     for p, m in zip(polys, meshes):
         assert m.info["n_loops"] == 1 and m.n_edges == len(p)
         assert iou(p, m.boundary()) > 0.999
-        assert M.loop_error(m, p) < 1e-6          # projected loop lies on the zero level
+        assert DV.loop_error(m, p) < 1e-6         # projected loop lies on the zero level
         err = np.linalg.norm(p[:, None] - m.endpoints[None], axis=-1).min(1)
         assert err.max() < 1e-6                   # every corner is a loop vertex
         assert m.area() > 0                       # CCW loop
@@ -54,7 +57,7 @@ def test_rows_packing_meshes_like_one_padded_row_per_panel(monkeypatch):
     assert torch.allclose(field(x[[2, 0]], torch.tensor([2, 0])), field(x)[[2, 0]])
     with pytest.raises(Exception, match="rows"):
         field(x, torch.tensor([0, 3, 1]))
-    monkeypatch.setattr(M, "PACK_ROWS", 64)  # many rows per panel at this resolution
+    monkeypatch.setattr(FE, "PACK_ROWS", 64)  # many rows per panel at this resolution
     packed = M.extract_meshes(field, 3, resolution=48)
     padded = M.extract_meshes(lambda q: field(q), 3, resolution=48)
     for a, b in zip(packed, padded):
@@ -192,15 +195,15 @@ def test_eq7_vertex_gradient_matches_finite_differences():
     z = torch.tensor([[0.3, -0.2, 0.5, 0.1]], dtype=torch.float64)
     m = M.extract_meshes(lambda x: dec(x, z), 1, resolution=48, n_project=3, dtype=torch.float64)[0]
     v0 = torch.tensor(m.boundary()[None])
-    n0 = M._dc_and_normal(dec, z, v0)
+    n0 = DV._dc_and_normal(dec, z, v0)
     dz = torch.tensor([[1.0, -0.5, 0.7, 0.3]], dtype=torch.float64) * 1e-4
-    _, jv = torch.autograd.functional.jvp(lambda zz: M.differentiable_vertices(dec, zz, v0), z, dz)
+    _, jv = torch.autograd.functional.jvp(lambda zz: DV.differentiable_vertices(dec, zz, v0), z, dz)
     pred = (jv * n0).sum(-1)                                      # normal motion predicted by Eq. 7
     actual = _normal_root(dec, z + dz, v0, n0) - _normal_root(dec, z, v0, n0)
     assert actual.abs().max() > 1e-7                              # the contour really moves
     rel = (pred - actual).abs().max() / actual.abs().max()
     assert rel < 0.01, rel
-    v = M.differentiable_vertices(dec, z, v0)
+    v = DV.differentiable_vertices(dec, z, v0)
     assert torch.allclose(v, v0)                                  # same value as the mesh vertices
     assert torch.allclose(jv, pred[..., None] * n0, atol=1e-12)   # motion is along the normal
 
@@ -211,7 +214,7 @@ def test_fit_latent_to_contour_recovers_contour():
     m = M.extract_meshes(lambda x: dec(x, z_true), 1, resolution=48, n_project=3, dtype=torch.float64)[0]
     target = torch.tensor(m.boundary()[None])
     z0 = torch.zeros(1, 4, dtype=torch.float64)
-    z_star, losses = M.fit_latent_to_contour(dec, target, z0, steps=300, lam=1e-5, lr=0.05)
+    z_star, losses = DV.fit_latent_to_contour(dec, target, z0, steps=300, lam=1e-5, lr=0.05)
     assert losses[-1] < 0.02 * losses[0]
     before = dec(target, z0)[..., 0].abs().mean()
     after = dec(target, z_star)[..., 0].abs().mean()
@@ -267,16 +270,16 @@ def test_endpoint_descent_step_is_capped_on_rounded_minima():
     g = torch.autograd.grad(d.sum(), xt)[0].numpy()
     d = d.detach().numpy()
     assert np.linalg.norm(M._newton_step(x, d, g)) > 0.05
-    assert np.linalg.norm(M._descent_step(x, d, g)) < 0.025
+    assert np.linalg.norm(EP._descent_step(x, d, g)) < 0.025
     g1 = np.array([[1.0, 0.0]])  # an exact distance field: the same step as Newton
-    assert np.allclose(M._descent_step(x, np.array([0.004]), g1), M._newton_step(x, np.array([0.004]), g1))
+    assert np.allclose(EP._descent_step(x, np.array([0.004]), g1), M._newton_step(x, np.array([0.004]), g1))
 
 
 def test_merge_by_ridge_joins_split_clusters_but_not_close_endpoints():
     fn = _rounded_udf([[0.0, 0.0], [0.1, 0.0]])
     split = [np.array([[0.012, 0.0], [-0.012, 0.005], [0.1, 0.0]]), np.zeros((0, 2))]
-    out = M.merge_by_ridge(fn, split, tol=0.01, radius=0.15)
+    out = EP.merge_by_ridge(fn, split, tol=0.01, radius=0.15)
     assert len(out[0]) == 2 and len(out[1]) == 0
     assert np.abs(out[0][:, 0] - [0.0, 0.1]).max() < 0.02   # one centre per endpoint
-    far = M.merge_by_ridge(fn, [np.array([[0.0, 0.0], [0.1, 0.0]])], tol=0.01, radius=0.15)
+    far = EP.merge_by_ridge(fn, [np.array([[0.0, 0.0], [0.1, 0.0]])], tol=0.01, radius=0.15)
     assert len(far[0]) == 2  # d_p rises to ~0.05 between distinct endpoints 0.1 apart

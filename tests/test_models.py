@@ -4,11 +4,18 @@ import pytest
 import torch
 
 import sewnb
-
-from sewnb.models import PanelVAE, PointTransformerEncoder, PointTransformerLayer, VAEConfig, build_vae
-from sewnb.models import farthest_point_sample, knn
-from sewnb.models.vae import fourier_features, kl_divergence
 from sewnb.core.errors import ConfigError
+from sewnb.models import (
+    PanelVAE,
+    PointTransformerEncoder,
+    PointTransformerLayer,
+    VAEConfig,
+    build_vae,
+    farthest_point_sample,
+    knn,
+)
+from sewnb.models.vae import fourier_features, kl_divergence
+
 
 @pytest.fixture(autouse=True)
 def _setup():

@@ -1,7 +1,7 @@
 """pyproject.toml is the single source of dependencies; environment.yml must agree with it."""
 import re
-import tomllib
 
+import tomllib
 import yaml
 
 from sewnb.core.config import REPO_DIR

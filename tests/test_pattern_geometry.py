@@ -1,5 +1,5 @@
 """Geometry of edges and panels: arc lengths, curvature sign conventions, areas, sampling,
-self-intersection and world placement (DESIGN.md §4–5)."""
+self-intersection and world placement (docs/ARCHITECTURE.md §3–4)."""
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation

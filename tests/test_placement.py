@@ -1,14 +1,16 @@
-"""Pre-wrapping panels around the body (sewnb.sim.placement) and seam welding in the drape."""
+"""Pre-wrapping panels around the body (sewnb.sim.prewrap, sewnb.sim.placement) and seam welding in the drape."""
 import numpy as np
 import pytest
 
+from sewnb.pattern import Edge, Panel, Pattern, Stitch
 from sewnb.sim import body as B
-from sewnb.sim import drape as D
+from sewnb.sim import cloth, config, weld
 from sewnb.sim import panel_mesh as pm
 from sewnb.sim import placement as P
-from sewnb.pattern import Edge, Panel, Pattern, Stitch
+from sewnb.sim import prewrap as PW
+from sewnb.sim.sdf_grid import SDFGrid
 
-FAR = B.SDFGrid(np.full((3, 3, 3), 100.0), np.array([-500.0, -500.0, -500.0]), 500.0)  # no body
+FAR = SDFGrid(np.full((3, 3, 3), 100.0), np.array([-500.0, -500.0, -500.0]), 500.0)  # no body
 
 pytestmark = pytest.mark.usefixtures("module_cache")
 
@@ -42,7 +44,7 @@ def seam_gaps(gm, x):
 def test_wrap_closes_side_seams_and_keeps_lengths(grid):
     gm = pm.garment_mesh(skirt_tube(), 2.0)
     assert P.panel_parts(gm) == ["torso", "torso"]
-    w = P.prewrap(gm, grid=grid, cfg=P.WrapConfig(lift=False, shoulders=False, ellipse=False))
+    w = PW.prewrap(gm, grid=grid, cfg=P.WrapConfig(lift=False, shoulders=False, ellipse=False))
     assert seam_gaps(gm, gm.x0).max() > 40
     assert seam_gaps(w, w.x0).max() < 2.0  # the two halves meet at the sides
     e = gm.edges()
@@ -69,7 +71,7 @@ def test_many_panel_skirt_laid_out_all_around_closes(grid):
     stitches = [Stitch((f"skirt_panel_{i}", 1), (f"skirt_panel_{(i + 1) % n}", 3)) for i in range(n)]
     gm = pm.garment_mesh(Pattern("many", panels, stitches), 2.0)
     assert seam_gaps(gm, gm.x0).min() > 10  # laid out 40 cm from the axis
-    wr = P.prewrap(gm, grid=grid, cfg=P.WrapConfig(lift=False, shoulders=False))
+    wr = PW.prewrap(gm, grid=grid, cfg=P.WrapConfig(lift=False, shoulders=False))
     assert seam_gaps(wr, wr.x0).max() < 3.0
     assert (grid.query(wr.x0, with_grad=False) > 0).all()
     for i in range(n):  # each panel still faces its own direction
@@ -82,7 +84,7 @@ def test_ellipse_wrap_follows_the_body_section(grid):
     """The default wrap goes around an ellipse fitted to the torso section (wider than deep),
     scaled to the girth: arc length kept, seams met, and the cloth starts outside the body."""
     gm = pm.garment_mesh(skirt_tube(w=60.0), 2.0)  # girth 120 cm (looser than the hips + margin)
-    w = P.prewrap(gm, grid=grid, cfg=P.WrapConfig(lift=False, shoulders=False))
+    w = PW.prewrap(gm, grid=grid, cfg=P.WrapConfig(lift=False, shoulders=False))
     assert seam_gaps(w, w.x0).max() < 2.0
     e = gm.edges()
     ratio = np.linalg.norm(w.x0[e[:, 0]] - w.x0[e[:, 1]], axis=1) / np.linalg.norm(
@@ -92,7 +94,7 @@ def test_ellipse_wrap_follows_the_body_section(grid):
     mid = np.abs(w.x0[:, 1] - 80.0) < 1.5
     zc = P.BodySections(grid).at("zc", w.x0[mid, 1])
     assert np.abs(w.x0[mid, 0]).max() > np.abs(w.x0[mid, 2] - zc).max() + 3.0  # wider than deep
-    circle = P.prewrap(gm, grid=grid, cfg=P.WrapConfig(lift=False, shoulders=False, ellipse=False))
+    circle = PW.prewrap(gm, grid=grid, cfg=P.WrapConfig(lift=False, shoulders=False, ellipse=False))
     clearance = lambda g: grid.query(g.x0[mid], with_grad=False)  # noqa: E731
     assert np.ptp(clearance(w)) < 0.6 * np.ptp(clearance(circle))  # an even gap around the body, not a circle's
 
@@ -106,18 +108,18 @@ def test_sleeves_and_hoods_get_their_parts():
 
 def test_weld_groups_merge_close_pairs_only():
     gm = pm.garment_mesh(skirt_tube(gap=0.0), 2.0)
-    inv = D.weld_groups(gm, gm.x0, 1.0)
+    inv = weld.weld_groups(gm, gm.x0, 1.0)
     n_pairs = len(gm.seams)
     assert inv.max() + 1 == gm.n_vertices - n_pairs  # every stitched pair (coincident) merged
     far = pm.garment_mesh(skirt_tube(gap=30.0), 2.0)
-    assert np.array_equal(D.weld_groups(far, far.x0, 1.0), np.arange(far.n_vertices))
+    assert np.array_equal(weld.weld_groups(far, far.x0, 1.0), np.arange(far.n_vertices))
     f = inv[gm.faces]
     assert ((f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])).all()
 
 
 def test_welded_drape_keeps_seams_shut_and_returns_every_vertex():
     gm = pm.garment_mesh(skirt_tube(gap=6.0), 2.0)
-    r = D.ClothSolver(gm, FAR, D.DrapeConfig(gravity=0.0, max_frames=120, weld_distance=1.5)).run()
+    r = cloth.ClothSolver(gm, FAR, config.DrapeConfig(gravity=0.0, max_frames=120, weld_distance=1.5)).run()
     assert r.x.shape == gm.x0.shape and np.isfinite(r.x).all()
     assert r.seam_gap_max < 1e-9  # closed, then welded: exactly shut
     assert not r.diverged
@@ -139,7 +141,7 @@ def test_sleeves_are_wrapped_around_the_arm_itself(grid):
             break
     else:
         pytest.skip("no long-sleeved top among the seeds")
-    x = P.prewrap(gm, body, grid, P.WrapConfig(armhole_bend=0.0)).x0[arm]  # the wrap itself, not bent onto the armhole
+    x = PW.prewrap(gm, body, grid, P.WrapConfig(armhole_bend=0.0)).x0[arm]  # the wrap itself, not bent onto the armhole
     s = (x - sh) @ e
     for lo in (15.0, 25.0):
         sec = x[(s > lo) & (s < lo + 5)]
@@ -156,11 +158,11 @@ def test_fit_along_axis_recovers_a_turn_and_slide_about_the_axis():
     phi = 0.4
     R = np.eye(3) + np.sin(phi) * K + (1 - np.cos(phi)) * K @ K
     q = origin + (p - origin) @ R.T + 3.5 * e
-    R2, t = P.fit_along_axis(p, q, origin, e)
+    R2, t = PW.fit_along_axis(p, q, origin, e)
     assert t == pytest.approx(3.5) and np.allclose(R2, R)
     # noise: still the least-squares motion (no nearby turn or slide does better)
     qn = q + rng.normal(0, 0.5, q.shape)
-    R3, t3 = P.fit_along_axis(p, qn, origin, e)
+    R3, t3 = PW.fit_along_axis(p, qn, origin, e)
     best = ((origin + (p - origin) @ R3.T + t3 * e - qn) ** 2).sum()
     for dphi, dt in ((0.02, 0), (-0.02, 0), (0, 0.1), (0, -0.1)):
         Rd = R3 @ (np.eye(3) + np.sin(dphi) * K + (1 - np.cos(dphi)) * K @ K)
@@ -173,8 +175,8 @@ def test_sleeve_halves_are_centred_on_the_arm(grid):
     edges through a triangle); centred on the axis first, each covers its own side (26 left,
     where the two halves meet at the cap)."""
     from sewnb.core.config import shared_data_dir
-    from sewnb.sim.dsr import self_intersections
     from sewnb.pattern import load_pattern
+    from sewnb.sim.dsr import self_intersections
 
     d = shared_data_dir()
     f = None if d is None else d / "gcd_samples" / "rand_0VETSMXGD4" / "rand_0VETSMXGD4_specification.json"
@@ -190,7 +192,7 @@ def test_sleeve_halves_are_centred_on_the_arm(grid):
     front = gm.panel_of_vertex == gm.panel_names.index("left_sleeve_f")
     counts = {}
     for centre in (True, False):
-        x = P.prewrap(gm, body, grid, P.WrapConfig(centre_sleeves=centre, armhole_fit=False)).x0
+        x = PW.prewrap(gm, body, grid, P.WrapConfig(centre_sleeves=centre, armhole_fit=False)).x0
         counts[centre] = self_intersections(x, gm.faces)
         if centre:
             assert np.median(x[front, 2]) > sh[2] + 2.0 > sh[2] - 2.0 > np.median(x[~front, 2])
@@ -220,7 +222,7 @@ def test_a_cuff_smaller_than_the_arm_is_stretched_round_it(grid):
     rest = np.linalg.norm(gm.rest2d[e[:, 0]] - gm.rest2d[e[:, 1]], axis=1)
     gaps, stretch = {}, {}
     for fill in (0.0, 1.6):
-        x = P.prewrap(gm, B.load_body(), grid, P.WrapConfig(fill_tight=fill)).x0
+        x = PW.prewrap(gm, B.load_body(), grid, P.WrapConfig(fill_tight=fill)).x0
         gaps[fill] = seam_gaps(gm, x)[rows].max()
         stretch[fill] = (np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1) / rest)[cuff[e[:, 0]]].max()
     assert rows.any() and gaps[0.0] > 6.0 and gaps[1.6] < 0.4 * gaps[0.0], gaps  # 7.5 -> 2.5 cm (the fill is capped)
@@ -241,10 +243,10 @@ def test_shoulder_bend_keeps_a_low_hinged_back_bodice_outside_the_body(grid, mon
     gm = pm.garment_mesh(load_pattern(spec), 2.0)
     body = B.load_body()
     back = np.isin(gm.panel_of_vertex, [gm.panel_names.index(n) for n in ("left_btorso", "right_btorso")])
-    x = P.prewrap(gm, body, grid).x0
+    x = PW.prewrap(gm, body, grid).x0
     assert (grid.query(x[back], with_grad=False) > -0.5).all()
-    monkeypatch.setattr(P, "_clear_along", lambda p, *a, **k: p)  # the bend alone
-    x = P.prewrap(gm, body, grid).x0
+    monkeypatch.setattr(PW, "_clear_along", lambda p, *a, **k: p)  # the bend alone
+    x = PW.prewrap(gm, body, grid).x0
     assert (grid.query(x[back], with_grad=False) < -1.5).sum() > 100
 
 
@@ -262,7 +264,7 @@ def test_armhole_bend_moves_the_ring_onto_its_partners_fading_along_the_arm():
     m[: 4 * n] = True
     idx = np.arange(n)
     gm = SimpleNamespace(seams=np.stack([idx, 4 * n + idx, 4 * n + idx], 1), seam_t=np.zeros(n))
-    y = P._bend_onto_partners(gm, x, m, origin, e, length=8.0)
+    y = PW._bend_onto_partners(gm, x, m, origin, e, length=8.0)
     assert np.allclose(y[:n], ring + gap)                      # the armhole lands on the bodice's
     assert np.allclose(y[n:2 * n], behind[0] + 0.5 * gap)      # half-way at length / 2
     assert np.allclose(y[2 * n:], x[2 * n:m.sum()])            # untouched from ``length`` on

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from sewnb.sim import render as R
 from sewnb.core.errors import ConfigError
+from sewnb.sim import render as R
 
 
 @pytest.fixture(scope="module")

@@ -30,9 +30,8 @@ def test_flush_to_zero_is_restored_after_a_build():
     import torch
 
     import sewnb
-    from sewnb.core.spatial import kdtree
-
     from sewnb.core.config import flush_denormal_on
+    from sewnb.core.spatial import kdtree
 
     sewnb.setup(0, verbose=False)
     kdtree(np.random.default_rng(0).random((50, 2)))

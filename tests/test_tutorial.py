@@ -1,9 +1,8 @@
 """`python -m sewnb tutorial`: executes notebooks, writes ipynb + HTML, collects key numbers, reports failures."""
 import json
 
-from tools.nbtools import code, write_notebook
-
 from sewnb.cli import main
+from tools.nbtools import code, write_notebook
 
 
 def test_tutorial_runs_collects_keys_and_reports_failures(tmp_path):

@@ -7,8 +7,10 @@ import pytest
 import torch
 
 import sewnb
+from sewnb.implicit import evaluate as vae_eval
+from sewnb.implicit import fields
+from sewnb.implicit import train as vae_train
 from sewnb.learn import checkpoints
-from sewnb.implicit import fields, evaluate as vae_eval, train as vae_train
 from sewnb.models import build_vae
 from sewnb.pattern import Edge, Panel, Pattern, Stitch, save_pattern
 

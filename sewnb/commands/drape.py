@@ -15,7 +15,7 @@ from __future__ import annotations
 def register(sub):
     import argparse
 
-    from ..cli import add_json_option
+    from ._common import add_json_option
 
     p = sub.add_parser("drape", help="drape a folder of GarmentCode specs; report the draping success rate")
     p.add_argument("--data", required=True, help="folder with rand_*/rand_*_specification.json (or *.json)")
@@ -41,19 +41,15 @@ def register(sub):
     p.set_defaults(func=run)
 
 
-def find_specs(data):
-    from pathlib import Path
-
+def drape_specs(data) -> list:
+    """The spec files ``--data`` names (:func:`sewnb.pattern.folders.find_specs`); none is an error."""
     from ..core.errors import ConfigError
+    from ..pattern.folders import find_specs
 
-    d = Path(data)
-    if d.is_file():
-        return [d]
-    if not d.is_dir():
-        raise ConfigError(f"--data is not a folder: {d}", file=str(d))
-    specs = sorted(d.glob("*/*_specification.json")) or sorted(d.glob("*_specification.json")) or sorted(d.glob("*.json"))
+    specs = find_specs(data)
     if not specs:
-        raise ConfigError("no *_specification.json or *.json patterns found", file=str(d))
+        raise ConfigError("no GarmentCode spec files (*_specification.json, or *.json with a 'pattern') found",
+                          file=str(data))
     return specs
 
 
@@ -65,7 +61,7 @@ def _work(job):
 
     torch.set_num_threads(1)
     from ..sim.body import load_body
-    from ..sim.drape import DrapeConfig
+    from ..sim.config import DrapeConfig
     from ..sim.dsr import drape_file
 
     path, body_spec, cfg_kw, out, rows, run_key = job
@@ -87,7 +83,9 @@ def _row_path(out, name: str):
     return Path(out) / name / f"{name}_drape.json"
 
 
-_CODE = ("body.py", "drape.py", "dsr.py", "panel_mesh.py", "placement.py")  # what a drape's outcome depends on
+# what a drape's outcome depends on: the sim modules it runs (not the renderer, the energy or the body fit)
+_CODE = ("sdf_grid.py", "mesh_body.py", "body.py", "panel_mesh.py", "placement.py", "prewrap.py", "config.py",
+         "elastic.py", "weld.py", "cloth.py", "drape.py", "dsr.py", "../core/unionfind.py")
 
 
 def _run_key(body_spec, cfg_kw) -> dict:
@@ -99,11 +97,12 @@ def _run_key(body_spec, cfg_kw) -> dict:
     from dataclasses import asdict
     from pathlib import Path
 
-    from ..sim.drape import DrapeConfig
+    from ..sim.config import DrapeConfig
 
     root = Path(__file__).resolve().parents[1] / "sim"
     code = hashlib.sha256(b"".join((root / f).read_bytes() for f in _CODE)).hexdigest()
-    return json.loads(json.dumps({"body": body_spec or "mean_all", "config": asdict(DrapeConfig(**cfg_kw)), "code": code}))
+    key = {"body": body_spec or "mean_all", "config": asdict(DrapeConfig(**cfg_kw)), "code": code}
+    return json.loads(json.dumps(key))
 
 
 def saved_row(out, spec, run_key: dict) -> dict | None:
@@ -145,7 +144,8 @@ def flat_rows(rows) -> dict:
     for r in rows:
         t = table_row(r)
         out.update({f"sample/{r['name']}/{k}": t[k] for k in _PER_SAMPLE})
-        out.update({f"sample/{r['name']}/body_edges_{g}": r[f"body_edges_{g}"] for g in REGIONS if f"body_edges_{g}" in r})
+        out.update({f"sample/{r['name']}/body_edges_{g}": r[f"body_edges_{g}"]
+                    for g in REGIONS if f"body_edges_{g}" in r})
     return out
 
 
@@ -175,12 +175,12 @@ def run(args) -> int:
     from tqdm.auto import tqdm
 
     from ..core import config
+    from ..core.report import emit
     from ..sim.body import load_body
     from ..sim.dsr import summarize
-    from ..core.report import emit
 
     config.setup(0, verbose=False)
-    specs = find_specs(args.data)[: args.limit]
+    specs = drape_specs(args.data)[: args.limit]
     body = load_body(args.body)
     body.grid(1.0)  # build and cache the SDF grids once, before the workers
     cfg_kw = {"resolution": args.resolution}
@@ -189,8 +189,9 @@ def run(args) -> int:
     from dataclasses import fields
     from fractions import Fraction
 
-    from ..sim.drape import DrapeConfig, drape_body
     from ..core.errors import ConfigError
+    from ..sim.body import drape_body
+    from ..sim.config import DrapeConfig
 
     types = {f.name: f.type for f in fields(DrapeConfig)}
     for kv in args.set:
@@ -206,7 +207,7 @@ def run(args) -> int:
         cfg_kw["prewrap"] = args.prewrap
     if args.weld_distance is not None:
         cfg_kw["weld_distance"] = args.weld_distance
-    drape_body(["pant"], body, DrapeConfig(**cfg_kw)).grid(1.0)  # the body a garment with pants gets
+    drape_body(["pant"], body, DrapeConfig(**cfg_kw).pants_apart).grid(1.0)  # the body a garment with pants gets
     run_key = _run_key(args.body, cfg_kw)  # once: it reads the drape code's sources
     rows_dir = args.rows if args.rows is not None else args.out
     done = {}

@@ -8,13 +8,13 @@ folder's test split when it declares splits, else every garment (e.g. real GCD s
 """
 from __future__ import annotations
 
-from ..cli import add_json_option, add_model_subcommands, command_line
+from ._common import add_json_option, add_model_subcommands, command_line
 
 
 def resolve_split(data, split: str):
     """Spec files of ``split``; ``auto`` = test if the folder declares a split, else all."""
-    from ..learn.data import find_split_file
     from ..implicit.train import split_files
+    from ..pattern.folders import find_split_file
 
     if split == "auto":
         split = "test" if find_split_file(data) is not None else "all"
@@ -36,8 +36,9 @@ def _add_vae(p):
 
 def evaluate_vae_command(args) -> int:
     from ..core import config
-    from ..implicit import evaluate as vae_eval, train as vae_train
     from ..core.report import emit
+    from ..implicit import evaluate as vae_eval
+    from ..implicit import train as vae_train
 
     config.setup(0)
     model, info = vae_eval.load_vae(args.checkpoint)
@@ -59,16 +60,16 @@ def _update_metrics(args, model, info, summary, split) -> None:
     it was trained on, with the whole split, so the stored numbers stay held-out numbers."""
     from pathlib import Path
 
-    from ..learn import checkpoints
-    from ..implicit import evaluate as vae_eval
     from ..core.errors import ConfigError
+    from ..implicit import evaluate as vae_eval
+    from ..learn import checkpoints
 
     trained_on = info.metrics.get("data")
     if split != "test" or args.limit is not None or trained_on is None \
             or Path(trained_on).resolve() != Path(args.data).resolve():
         raise ConfigError(f"--update-metrics needs the whole test split of the checkpoint's own data "
                           f"({trained_on}), got --data {args.data} --split {split} --limit {args.limit}")
-    from ..learn.data import fingerprint
+    from ..pattern.folders import fingerprint
 
     now = fingerprint(args.data)
     if info.metrics.get("data_sha256", now) != now:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 
 def register(sub):
-    from ..cli import add_json_option
+    from ._common import add_json_option
 
     p = sub.add_parser("fields", help="build the per-dataset SDF/UDF sample cache (.npz)")
     p.add_argument("--data", required=True, help="folder with rand_*/rand_*_specification.json (or *.json)")
@@ -28,14 +28,15 @@ def run(args) -> int:
 
     from ..core import config
     from ..core.errors import ConfigError
-    from ..implicit.fields import QueryMix, build_cache, spec_files
     from ..core.report import emit
+    from ..implicit.fields import QueryMix, build_cache
+    from ..pattern.folders import find_specs
 
     config.setup(args.seed, verbose=False)
     data = Path(args.data)
     if not data.is_dir():
         raise ConfigError(f"--data is not a folder: {data}", file=str(data))
-    files = spec_files(data)[: args.limit] if args.limit else spec_files(data)
+    files = find_specs(data)[: args.limit] if args.limit else find_specs(data)
     if not files:
         raise ConfigError("no *_specification.json or *.json patterns found", file=str(data))
     if min(args.n_query, args.n_boundary) < 1:

@@ -11,7 +11,7 @@ SPLIT = (("train", 0.8), ("validation", 0.1), ("test", 0.1))
 
 
 def register(sub):
-    from ..cli import add_json_option
+    from ._common import add_json_option
 
     p = sub.add_parser("generate", help="generate garments in GarmentCodeData layout")
     p.add_argument("--n", type=int, required=True, help="number of garments")
@@ -97,7 +97,7 @@ def generate(out, n: int, seed: int = 0, workers: int | None = None, family: str
     split_path = out / SPLIT_FILE
     split = {name: [] for name, _ in SPLIT}
     if split_path.is_file():  # keep ids of earlier runs in the same folder
-        from ..learn.data import read_split
+        from ..pattern.folders import read_split
 
         for k, v in read_split(split_path).items():
             split[k] = list(v)
@@ -115,9 +115,10 @@ RUNS_FILE = "sewnb_generate.json"
 
 
 def _record_run(out, params: dict) -> None:
-    """Append this run's arguments (and the command line that reproduces it; the output
-    path is left as ``<this folder>`` so the file does not depend on where the folder lives) to ``OUT/sewnb_generate.json``,
-    so a checkpoint trained on the folder can record how its data was made."""
+    """Append this run's arguments (and the command line that reproduces it; the output path is
+    left as ``<this folder>`` so the file does not depend on where the folder lives) to
+    ``OUT/sewnb_generate.json``, so a checkpoint trained on the folder can record how its data was
+    made."""
     from ..core.fileio import atomic_write_json
 
     runs = read_runs(out)

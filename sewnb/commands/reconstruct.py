@@ -15,7 +15,7 @@ import numpy as np
 
 
 def register(sub):
-    from ..cli import add_json_option
+    from ._common import add_json_option
 
     p = sub.add_parser("reconstruct", help="encode + decode + mesh every panel; write GCD-layout specs")
     p.add_argument("--data", required=True, help="GCD-layout folder")
@@ -73,12 +73,12 @@ def run(args) -> int:
     from pathlib import Path
 
     from ..core import config
-    from ..implicit import evaluate as vae_eval
     from ..core.errors import SewnbError
     from ..core.fileio import atomic_write_json
+    from ..core.report import emit
+    from ..implicit import evaluate as vae_eval
     from ..implicit.meshing import mesh_to_panel
     from ..pattern import load_pattern, save_pattern
-    from ..core.report import emit
     from .evaluate import resolve_split
 
     config.setup(0)

@@ -22,8 +22,8 @@ def run(args) -> int:
     import trimesh
 
     from ..core import config
-    from ..sim.body import load_body
     from ..core.errors import ConfigError
+    from ..sim.body import load_body
     from ..sim.render import render, save_image
 
     config.setup(0, verbose=False)
@@ -34,8 +34,8 @@ def run(args) -> int:
         if not g.exists():
             raise ConfigError(f"garment not found: {g}", file=str(g))
         if g.suffix.lower() == ".json":
-            from ..sim.drape import drape_pattern
             from ..pattern import load_pattern
+            from ..sim.drape import drape_pattern
 
             gm, res = drape_pattern(load_pattern(g), body, progress=True)
             v, f, _ = gm.welded(res.x)

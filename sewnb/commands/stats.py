@@ -4,7 +4,7 @@ from __future__ import annotations
 
 
 def register(sub):
-    from ..cli import add_json_option
+    from ._common import add_json_option
 
     p = sub.add_parser("stats", help="garment-type mix, panels/edges/stitches, edge types of GCD-layout folders")
     p.add_argument("dir", help="folder of <id>/<id>_specification.json (e.g. sewnb generate output)")
@@ -28,11 +28,11 @@ def folder_summary(folder, limit=None, workers=None) -> dict:
 
     from tqdm.auto import tqdm
 
-    from ..learn.data import find_specs
     from ..core.errors import SewnbError
     from ..garments.stats import summarize
+    from ..pattern.folders import specs_by_id
 
-    paths = list(find_specs(folder).values())[:limit]
+    paths = list(specs_by_id(folder).values())[:limit]
     if not paths:
         raise SewnbError("no *_specification.json found", file=folder)
     workers = workers or os.cpu_count() or 1
@@ -48,8 +48,8 @@ def folder_summary(folder, limit=None, workers=None) -> dict:
 def run(args) -> int:
     from pathlib import Path
 
-    from ..garments.stats import CALIBRATED, compare_rows
     from ..core.report import emit
+    from ..garments.stats import CALIBRATED, compare_rows
 
     a = folder_summary(args.dir, args.limit, args.workers)
     b = folder_summary(args.dir2, args.limit, args.workers) if args.dir2 else None

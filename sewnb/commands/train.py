@@ -7,7 +7,7 @@ with wall time, machine and the command). Later issues add models to :data:`MODE
 """
 from __future__ import annotations
 
-from ..cli import add_model_subcommands, command_line
+from ._common import add_model_subcommands, command_line
 
 
 def _version(pkg: str) -> str:
@@ -20,9 +20,9 @@ def _version(pkg: str) -> str:
 
 
 def _add_vae(p):
-    from ..implicit.train import PRESETS
-
-    p.add_argument("--preset", choices=sorted(PRESETS), default="tutorial")
+    # no choices= here: listing the presets would import torch for every command's --help;
+    # an unknown preset is a ConfigError from preset_config
+    p.add_argument("--preset", default="tutorial", help="tutorial (CPU, about 20 min) | paper (GPU scale)")
     p.add_argument("--data", required=True, help="GCD-layout folder of (generated) garments; its train split is used")
     p.add_argument("--steps", type=int, default=None, help="override the preset's number of steps")
     p.add_argument("--out", default=None, help="checkpoint name (default vae_<preset>)")
@@ -34,9 +34,10 @@ def train_vae_command(args) -> int:
     import shutil
     import time
 
-    from ..learn import checkpoints
     from ..core import config
-    from ..implicit import evaluate as vae_eval, train as vae_train
+    from ..implicit import evaluate as vae_eval
+    from ..implicit import train as vae_train
+    from ..learn import checkpoints
 
     env = config.setup(0)
     cfg = vae_train.preset_config(args.preset, args.steps)
@@ -54,7 +55,7 @@ def train_vae_command(args) -> int:
     model, metrics = vae_train.train_vae(cfg, train_items, val_items, run_dir=run_dir)
     metrics["command"] = command_line()
     metrics["data"] = str(args.data)
-    from ..learn.data import fingerprint
+    from ..pattern.folders import fingerprint
     from .generate import read_runs
 
     metrics["data_sha256"] = fingerprint(args.data)

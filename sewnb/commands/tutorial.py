@@ -1,7 +1,7 @@
 """``python -m sewnb tutorial``: execute every notebook headlessly, write .ipynb + HTML, summarise.
 
 This is what ``make tutorial`` runs. Each notebook runs in a fresh ``python3`` kernel with
-``SEWNB_MODE`` set; the numbers it asserted (lines printed by :func:`sewnb.widgets.tour.key`) and its
+``SEWNB_MODE`` set; the numbers it asserted (lines printed by :func:`sewnb.key`) and its
 wall time go into a one-screen summary table.
 """
 from __future__ import annotations
@@ -11,7 +11,7 @@ import re
 import time
 from pathlib import Path
 
-from ..cli import add_json_option
+from ._common import add_json_option
 
 KEY_RE = re.compile(r"^SEWNB-KEY (.+?) = (.+)$", re.M)
 
@@ -22,7 +22,8 @@ def register(sub):
     p.add_argument("--mode", choices=["quick", "full"], default="quick",
                    help="quick: a few training steps, then the shipped checkpoints; full: retrain everything")
     p.add_argument("--out", default="build/notebooks", help="output folder (default build/notebooks)")
-    p.add_argument("--timeout", type=int, default=900, help="per-cell timeout in seconds (a cell past it fails the notebook)")
+    p.add_argument("--timeout", type=int, default=900,
+                   help="per-cell timeout in seconds (a cell past it fails the notebook)")
     add_json_option(p)
     p.set_defaults(func=run)
 
@@ -38,7 +39,8 @@ def execute_notebook(path: Path, out_dir: Path, mode: str, timeout: int) -> dict
 
     nb = nbformat.read(path, as_version=4)
     os.environ["SEWNB_MODE"] = mode  # inherited by the kernel
-    client = NotebookClient(nb, timeout=timeout, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}})
+    client = NotebookClient(nb, timeout=timeout, kernel_name="python3",
+                            resources={"metadata": {"path": str(path.parent)}})
     t0 = time.perf_counter()
     error = ""
     try:

@@ -6,14 +6,12 @@ summary (files read, valid, problems by kind); exit code 0 when every file is va
 """
 from __future__ import annotations
 
-import json
 import sys
 from collections import Counter
-from pathlib import Path
 
 
 def register(sub):
-    from ..cli import add_json_option
+    from ._common import add_json_option
 
     p = sub.add_parser("validate", help="validate GarmentCode spec files / GCD folders")
     p.add_argument("paths", nargs="+", metavar="PATH", help="spec JSON files or folders (searched recursively)")
@@ -22,38 +20,14 @@ def register(sub):
     p.set_defaults(func=run)
 
 
-def _looks_like_spec(path: Path) -> bool:
-    try:
-        d = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-        return False
-    return isinstance(d, dict) and "pattern" in d
-
-
-def find_specs(paths) -> list[Path]:
-    """Spec files named by ``paths``: files as given, folders searched recursively."""
-    from ..core.errors import ConfigError
-
-    out = []
-    for p in map(Path, paths):
-        if p.is_dir():
-            named = sorted(p.rglob("*_specification.json"))
-            other = [f for f in sorted(p.rglob("*.json")) if f not in set(named) and _looks_like_spec(f)]
-            out += sorted(named + other)
-        elif p.exists():
-            out.append(p)
-        else:
-            raise ConfigError("no such file or folder", file=p)
-    return out
-
-
 def run(args) -> int:
     from tqdm import tqdm
 
-    from ..pattern.validate import validate_file
     from ..core.report import emit
+    from ..pattern.folders import find_specs
+    from ..pattern.gcio import validate_file
 
-    files = find_specs(args.paths)
+    files = find_specs(*args.paths)
     kinds, invalid, shown = Counter(), 0, 0
     for f in tqdm(files, desc="validate", unit="file", disable=len(files) < 20, file=sys.stderr):
         problems = validate_file(f)

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+VERSION = "0.1.0"  # sewnb.__version__; pyproject.toml holds the same (tests/test_packaging.py)
 PACKAGE_DIR = Path(__file__).resolve().parents[1]
 REPO_DIR = PACKAGE_DIR.parent
 MODES = ("quick", "full")
@@ -111,15 +112,13 @@ def setup(seed: int = 0, verbose: bool = True) -> Environment:
     """
     import torch
 
-    from .. import __version__
-
     seed_everything(seed)
     n = threads()
     torch.set_num_threads(n)
     # Softplus(beta=100) MLPs produce denormals; this CPU is ~10x slower on them.
     torch.set_flush_denormal(True)
     versions = {
-        "sewnb": __version__,
+        "sewnb": VERSION,
         "python": platform.python_version(),
         "numpy": np.__version__,
         "torch": torch.__version__,

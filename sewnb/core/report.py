@@ -10,6 +10,8 @@ from numbers import Number
 
 from .fileio import atomic_write_json
 
+KEY_PREFIX = "SEWNB-KEY"  # the lines `make tutorial` collects from executed notebooks
+
 
 def _fmt(v, digits: int) -> str:
     if isinstance(v, bool):
@@ -67,3 +69,10 @@ def emit(rows: list[dict], title: str | None = None, json_path=None, key: str | 
             flat.update(extra)
         atomic_write_json(json_path, flat)
     return text
+
+
+def key(name: str, value, fmt: str = "{:.4g}"):
+    """Print a number a notebook has just asserted; ``make tutorial`` collects these lines."""
+    shown = fmt.format(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
+    print(f"{KEY_PREFIX} {name} = {shown}")
+    return value

@@ -12,7 +12,8 @@ import yaml
 
 from ..core.fileio import atomic_write_text
 
-# GarmentCode assets/bodies/mean_all.yaml (cm; arm_pose_angle and shoulder_incl in degrees)
+# GarmentCode's default body (Korosteleva & Sorkine-Hornung 2023), assets/bodies/mean_all.yaml
+# (cm; arm_pose_angle and shoulder_incl in degrees); also the defaults of sewnb.sim.body.Body
 MEAN_ALL = {
     "arm_length": 53.9697, "arm_pose_angle": 45.483, "armscye_depth": 12.8679,
     "back_width": 47.6761, "bum_points": 18.2342, "bust": 99.8407, "bust_line": 25.6947,
@@ -72,14 +73,19 @@ def save_body(body: dict, path) -> None:
     atomic_write_text(path, yaml.safe_dump({"body": {k: float(v) for k, v in sorted(body.items())}}))
 
 
-def load_body(path) -> dict:
-    """``<id>_body_measurements.yaml`` (GCD's ``body:`` block) → measurements + derived keys."""
+def load_measurements(path) -> dict:
+    """``<id>_body_measurements.yaml`` (names to numbers, under GCD's ``body:`` key or at the top)
+    → measurements + derived keys; a :class:`ConfigError` naming the file if it is unreadable or
+    not such a mapping (an empty file included)."""
     from ..core.errors import ConfigError
 
     try:
         with open(path, encoding="utf-8") as f:
-            d = yaml.safe_load(f) or {}
-        body = {k: float(v) for k, v in d.get("body", d).items() if not k.startswith("_")}
+            d = yaml.safe_load(f)
+        d = d.get("body", d) if isinstance(d, dict) else None
+        if not isinstance(d, dict):
+            raise ConfigError("body measurements YAML must map names to numbers", file=path)
+        body = {k: float(v) for k, v in d.items() if not k.startswith("_")}
         return with_derived({**MEAN_ALL, **body})
     except (OSError, yaml.YAMLError, AttributeError, TypeError, ValueError) as e:
         raise ConfigError(f"cannot read body measurements ({e})", file=path) from e

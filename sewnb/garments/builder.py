@@ -1,7 +1,7 @@
 """Panel construction for the generator: a :class:`Piece` drawn edge by edge, mirrored copies
 and a :class:`Garment` that collects pieces and named stitches into a :class:`Pattern`.
 
-Relative curvature (DESIGN.md §5) is invariant under rotation, translation and uniform scale,
+Relative curvature (docs/ARCHITECTURE.md §4) is invariant under rotation, translation and uniform scale,
 so an edge copied onto another panel with the same chord length has exactly the same curve
 and length — that is how sleeve caps, collars and hoods match the necklines and armholes they
 are sewn to. A mirror (x → −x) flips ``v`` (and a circle's ``right``); reversing the travel
@@ -125,7 +125,7 @@ class Piece:
         e = self.edges[i]
         return self.points[i], self.points[(i + 1) % len(self.points)], e["kind"], e["params"]
 
-    def reversed(self) -> "Piece":
+    def reversed(self) -> Piece:
         """The same outline travelled the other way (CCW ↔ CW), keys kept."""
         n = len(self.points)
         out = Piece(self.name, self.points[0], self.label, self.translation, self.rotation)
@@ -136,7 +136,7 @@ class Piece:
         out.closed = True
         return out
 
-    def mirrored(self, name: str) -> "Piece":
+    def mirrored(self, name: str) -> Piece:
         """Mirror image in the world's YZ plane (left ↔ right), loop reversed so the outward
         normal stays outward; placement mirrored (T.x → −T.x, Ry, Rz negated)."""
         m = Piece(name, self.points[0] * [-1, 1], self.label,
@@ -169,7 +169,7 @@ class Garment:
         self.pieces: dict[str, Piece] = {}
         self.stitches: list[tuple] = []  # ((piece, key), (piece, key), ratio, right_wrong)
 
-    def add(self, *pieces: Piece) -> "Garment":
+    def add(self, *pieces: Piece) -> Garment:
         for p in pieces:
             if p.name in self.pieces:
                 raise PatternError("generator bug: duplicate panel", panel=p.name)
@@ -186,7 +186,7 @@ class Garment:
         self.sew(a, ka, b, kb, ratio)
         self.sew(right_name(a), ka, right_name(b), kb, ratio)
 
-    def merge(self, other: "Garment") -> "Garment":
+    def merge(self, other: Garment) -> Garment:
         self.add(*other.pieces.values())
         self.stitches += other.stitches
         return self

@@ -14,7 +14,7 @@ import yaml
 from ..core.errors import ConfigError
 from ..core.fileio import atomic_write_text
 
-# GCD's garment-type mix (DESIGN.md §5)
+# GCD's garment-type mix (docs/ARCHITECTURE.md §4)
 FAMILIES = ("dress", "top", "skirt", "pants", "jumpsuit")
 FAMILY_WEIGHTS = (0.36, 0.27, 0.23, 0.075, 0.065)
 

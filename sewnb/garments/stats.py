@@ -1,5 +1,5 @@
 """Dataset statistics used to calibrate the generator against real GarmentCodeData
-(DESIGN.md §5): garment-type mix, panels and stitches per pattern, edges per panel, edge-type
+(docs/ARCHITECTURE.md §4): garment-type mix, panels and stitches per pattern, edges per panel, edge-type
 mix and panel sizes. The garment type is read from panel names for both sides, so sewnb and
 GCD folders are classified by the same rule.
 """

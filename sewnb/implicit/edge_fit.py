@@ -6,7 +6,7 @@ parameter, the centre offset along the chord's bisector), ``quadratic`` and ``cu
 onto the curve). The first candidate whose symmetric Hausdorff distance to the points is within
 ``max(tol, rel_tol * chord)`` wins; if none does, the candidate with the smallest error is kept
 (usually the cubic, the closest the format offers to a polyline; a line when the points are
-noise the cubic would chase). Parameters use GarmentCode's *relative* convention (DESIGN.md §5), so
+noise the cubic would chase). Parameters use GarmentCode's *relative* convention (docs/ARCHITECTURE.md §4), so
 ``sewnb.pattern.geometry.curve_points(kind, params, s, e, t)`` reproduces the fitted curve.
 """
 from __future__ import annotations
@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fields import polyline_distance
 from ..pattern import geometry as G
+from .fields import polyline_distance
 
 ORDER = ("line", "circle", "quadratic", "cubic")
 

@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..pattern.folders import find_specs
+
 FILL = 0.9          # the longest half-side of a panel's bbox maps to 0.9 (margin for the mesher)
 DENSITY = 0.004     # boundary sampling step in normalized units for curved edges (~0.1 cm on a 50 cm panel)
 _PAIR_BUDGET = 1 << 21  # point x segment pairs per chunk (memory ~ 16 MB of float64 per array)
@@ -44,7 +46,7 @@ class PanelFrame:
         return np.array([self.center[0], self.center[1], self.scale], dtype=np.float64)
 
     @classmethod
-    def from_array(cls, a) -> "PanelFrame":
+    def from_array(cls, a) -> PanelFrame:
         a = np.asarray(a, dtype=np.float64)
         return cls(center=a[:2].copy(), scale=float(a[2]))
 
@@ -333,7 +335,7 @@ class ExactField:
     def n_panels(self) -> int:
         return len(self.polygons)
 
-    def subset(self, idx) -> "ExactField":
+    def subset(self, idx) -> ExactField:
         f = ExactField([])
         f.polygons = [self.polygons[i] for i in idx]
         f.endpoints = [self.endpoints[i] for i in idx]
@@ -359,7 +361,7 @@ class ExactField:
         dp = ((x - o[j]) ** 2).sum(-1).clamp_min(1e-24).sqrt()
         return torch.stack([dc, dp], -1)
 
-    accepts_rows = True  # see sewnb.implicit.meshing: ``field(x (R, C, 2), rows (R,))``
+    accepts_rows = True  # see sewnb.implicit.field_eval: ``field(x (R, C, 2), rows (R,))``
 
     def __call__(self, x, rows=None):
         """``x (B, N, 2) -> (B, N, 2)``; with ``rows``, row r of x holds queries of panel ``rows[r]``."""
@@ -391,18 +393,11 @@ def iter_panels(patterns):
     from ..pattern import load_pattern
 
     if isinstance(patterns, (str, Path)):
-        patterns = spec_files(patterns)
+        patterns = find_specs(patterns)
     for p in patterns:
         pat = load_pattern(p) if isinstance(p, (str, Path)) else p
         for name in pat.panel_order:
             yield pat.name, name, pat.panels[name]
-
-
-def spec_files(directory) -> list[Path]:
-    """GCD-layout ``*_specification.json`` files under ``directory`` (else every ``*.json``), sorted."""
-    d = Path(directory)
-    files = sorted(d.rglob("*_specification.json"))
-    return files or sorted(f for f in d.rglob("*.json") if not f.name.startswith("."))
 
 
 def _pad(arrays, width: int) -> np.ndarray:
@@ -427,7 +422,7 @@ def build_cache(patterns, out_npz, n_boundary: int = 512, n_query: int = 4096, m
 
     mix = mix or QueryMix()
     if isinstance(patterns, (str, Path)):
-        patterns = spec_files(patterns)
+        patterns = find_specs(patterns)
     sources = [str(p) if isinstance(p, (str, Path)) else p.name for p in patterns]
     config = dict(version=CACHE_VERSION, n_boundary=n_boundary, n_query=n_query, mix=mix.__dict__,
                   seed=seed, scale=scale, density=DENSITY,

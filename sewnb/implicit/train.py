@@ -28,10 +28,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from . import fields
-from .fields import Outline
 from ..core.errors import ConfigError
 from ..models.vae import PanelVAE, VAEConfig, build_vae, kl_divergence
+from . import fields
+from .fields import Outline
 
 # ----------------------------------------------------------------------------- presets
 _TUTORIAL = {
@@ -78,7 +78,7 @@ PRESETS = {"tutorial": _TUTORIAL, "paper": _PAPER}
 # ``python -m sewnb train vae --preset tutorial --steps 4000 --data DIR --out vae_tutorial``.
 # Its config is ``preset_config("tutorial", steps=SHIPPED_STEPS)``; its metrics.json has the wall time.
 # 4,000 steps (the earlier 6,000-step checkpoint was trained on data generated before the generator's
-# skirt/neckline fixes, see ``data.fingerprint``): what fit the session's CPU beside other work.
+# skirt/neckline fixes, see ``sewnb.pattern.folders.fingerprint``): what fit the session's CPU beside other work.
 SHIPPED_STEPS = 4000
 
 
@@ -235,7 +235,8 @@ def split_files(data_dir, split: str = "train") -> list[Path]:
     one, read by :class:`sewnb.learn.data.GCDDataset`). Without one, a deterministic 80/10/10 split by a
     hash of the garment id is used.
     """
-    from ..learn.data import GCDDataset, find_split_file
+    from ..learn.data import GCDDataset
+    from ..pattern.folders import find_split_file
 
     d = Path(data_dir)
     if not d.is_dir():
@@ -261,7 +262,7 @@ def load_items(files, progress: bool = False) -> list:
 def train_vae(config: dict, train_items, val_items=None, run_dir=None, progress: bool = True,
               model: PanelVAE | None = None):
     """Train a VAE with ``config`` (a preset dict) on panel items; returns ``(model, metrics)``."""
-    from ..learn.trainer import Trainer, TrainConfig
+    from ..learn.trainer import TrainConfig, Trainer
 
     tcfg = TrainConfig(**config["train"])
     model = model if model is not None else build_vae(config)

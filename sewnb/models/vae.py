@@ -60,7 +60,7 @@ class VAEConfig:
     OMIT_WHEN_DEFAULT = ("enc_udf",)  # keys added after the shipped checkpoint: its config.json lacks them
 
     @classmethod
-    def from_dict(cls, d: dict | None) -> "VAEConfig":
+    def from_dict(cls, d: dict | None) -> VAEConfig:
         d = dict(d or {})
         names = {f.name for f in fields(cls)}
         unknown = sorted(set(d) - names)

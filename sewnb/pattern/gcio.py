@@ -1,4 +1,4 @@
-"""GarmentCode specification JSON ⇄ :class:`Pattern` (DESIGN.md §5).
+"""GarmentCode specification JSON ⇄ :class:`Pattern` (docs/ARCHITECTURE.md §4).
 
 Reads GCD specs, GarmentCode's examples (``panel_order`` optional) and legacy templates
 (bare-list curvature = quadratic, ``units_in_meter`` ≠ 100 rescaled to cm, absolute curvature
@@ -24,7 +24,7 @@ from ..core.errors import PatternError
 from ..core.fileio import atomic_write_text
 from .geometry import KINDS, abs_to_rel
 from .model import Edge, Panel, Pattern, Stitch
-from .validate import Problem, panel_structure_problems, raise_first
+from .validate import Problem, panel_structure_problems, raise_first, validate_pattern
 
 PANEL_KEYS = ("translation", "rotation", "vertices", "edges", "label")
 PATTERN_KEYS = ("panels", "stitches", "panel_order")
@@ -157,8 +157,9 @@ class _Reader:
         return Stitch(sides[0], sides[1], right_wrong="right_wrong" in st[2:])
 
     # ------------------------------------------------------------------ pattern
-    def pattern(self, d, name):
-        """``(pattern or None, problems)``; the pattern holds only the sound panels."""
+    def header(self, d):
+        """``(pattern dict, cm per unit, absolute curvature?)`` of a spec's top level, or None
+        (with the problem recorded) when it cannot be read."""
         if not isinstance(d, dict):
             self.add("bad_type", f"a spec must be a JSON object, got {type(d).__name__}")
             return None
@@ -182,32 +183,21 @@ class _Reader:
         if coords not in ("relative", "absolute"):
             self.add("bad_type", f"properties.curvature_coords must be 'relative' or 'absolute', got {coords!r}")
             return None
-        scale = 100.0 / units
         if not isinstance(pat["panels"], dict):
             self.add("bad_type", "'pattern.panels' must be an object {name: panel}")
             return None
-        order = pat.get("panel_order", [])
-        if not isinstance(order, list) or not all(isinstance(n, str) for n in order):
-            self.add("bad_type", "'pattern.panel_order' must be a list of panel names")
-            order = []
-        names = [n for n in order if n in pat["panels"]]
-        names += [n for n in pat["panels"] if n not in set(names)]
-        panels, broken = {}, set()
-        for pname in names:
-            p = self.panel(pname, pat["panels"][pname], scale, coords == "absolute")
-            if p is None:
-                broken.add(pname)
-            else:
-                panels[pname] = p
-        stitches = []
+        return pat, 100.0 / units, coords == "absolute"
+
+    def stitches(self, pat) -> list:
         raw = pat.get("stitches", [])
         if not isinstance(raw, list):
             self.add("bad_type", "'pattern.stitches' must be a list")
             raw = []
-        for k, st in enumerate(raw):
-            s = self.stitch(k, st)
-            if s is not None:
-                stitches.append(s)
+        return [s for s in (self.stitch(k, st) for k, st in enumerate(raw)) if s is not None]
+
+    def meta(self, d, pat, broken) -> dict:
+        """What the data model does not hold, kept so that a written spec keeps it: parameters,
+        properties, unknown keys at every level, the source file, the panels that did not load."""
         meta = {k: d[k] for k in ("parameters", "parameter_order", "properties") if k in d}
         extra = {k: v for k, v in d.items() if k not in TOP_KEYS}
         if extra:
@@ -224,7 +214,28 @@ class _Reader:
             meta["source"] = self.file
         if broken:  # only seen by validate_file: load_pattern raises on these
             meta["unloaded_panels"] = sorted(broken)
-        return Pattern(name, panels, stitches, meta)
+        return meta
+
+    def pattern(self, d, name):
+        """``(pattern or None, problems)``; the pattern holds only the sound panels."""
+        head = self.header(d)
+        if head is None:
+            return None
+        pat, scale, absolute = head
+        order = pat.get("panel_order", [])
+        if not isinstance(order, list) or not all(isinstance(n, str) for n in order):
+            self.add("bad_type", "'pattern.panel_order' must be a list of panel names")
+            order = []
+        names = [n for n in order if n in pat["panels"]]
+        names += [n for n in pat["panels"] if n not in set(names)]
+        panels, broken = {}, set()
+        for pname in names:
+            p = self.panel(pname, pat["panels"][pname], scale, absolute)
+            if p is None:
+                broken.add(pname)
+            else:
+                panels[pname] = p
+        return Pattern(name, panels, self.stitches(pat), self.meta(d, pat, broken))
 
 
 def read_pattern_dict(d, file=None, name=None):
@@ -247,6 +258,14 @@ def read_pattern_file(path):
         return None, [Problem("malformed_json", f"invalid JSON: {e.msg} at line {e.lineno} column {e.colno}",
                               str(path))]
     return read_pattern_dict(d, file=str(path))
+
+
+def validate_file(path) -> list[Problem]:
+    """Every problem of a spec file: structural ones from the reader, then the pattern's."""
+    pattern, problems = read_pattern_file(path)
+    if pattern is not None:
+        problems = problems + validate_pattern(pattern, file=str(path))
+    return problems
 
 
 def pattern_from_dict(d, file=None, name=None) -> Pattern:

@@ -1,4 +1,4 @@
-"""Vectorised geometry of GarmentCode edges (DESIGN.md §5) and of rigid panel placement.
+"""Vectorised geometry of GarmentCode edges (docs/ARCHITECTURE.md §4) and of rigid panel placement.
 
 Curvature parameters stay in GarmentCode's *relative* convention; with the endpoints ``s, e``,
 ``d = e - s`` and ``d⊥ = (-d_y, d_x)`` (not normalised):
@@ -208,7 +208,7 @@ def matrix_to_quaternion(m: np.ndarray) -> np.ndarray:
 
 
 def quaternion_distance(q1, q2) -> float:
-    """Sign-invariant distance ``min(|q - q'|, |q + q'|)`` (DESIGN.md §4)."""
+    """Sign-invariant distance ``min(|q - q'|, |q + q'|)`` (docs/ARCHITECTURE.md §3)."""
     q1 = np.asarray(q1, dtype=float)
     q2 = np.asarray(q2, dtype=float)
     return float(min(np.linalg.norm(q1 - q2), np.linalg.norm(q1 + q2)))

@@ -1,4 +1,4 @@
-"""Panel-level metrics (DESIGN.md section 7), all in cm in the panel's own 2D frame.
+"""Panel-level metrics (docs/ARCHITECTURE.md §6), all in cm in the panel's own 2D frame.
 
 * :func:`polygon_iou` -- area IoU of two closed outlines (shapely; invalid rings repaired).
 * :func:`boundary_chamfer` -- symmetric boundary Chamfer distance
@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+
 from ..core.spatial import kdtree
 
 

@@ -1,6 +1,6 @@
 """The sewing-pattern data model: :class:`Edge`, :class:`Panel`, :class:`Stitch`, :class:`Pattern`.
 
-GarmentCode semantics (DESIGN.md §4–5): cm; a panel is a closed directed loop of edges in its
+GarmentCode semantics (docs/ARCHITECTURE.md §3–4): cm; a panel is a closed directed loop of edges in its
 own 2D frame (X right, Y up), placed in the world by ``R · [x, y, 0] + T`` with
 ``R = Rz·Ry·Rx`` from Euler degrees. The loop direction encodes the outward normal (front
 panels CCW, back panels CW). A stitch pairs two edges; by default the end of side 0 meets the
@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import geometry as G
+from .validate import raise_first, validate_pattern
 
 MAX_POINTS_PER_EDGE = 4096  # spacing-based sampling never exceeds this (absurd edges stay cheap)
 
@@ -28,7 +29,7 @@ class Edge:
     params: tuple = ()
     label: str | None = None
 
-    def reversed(self) -> "Edge":
+    def reversed(self) -> Edge:
         """The same curve travelled from ``end`` to ``start`` (params re-expressed)."""
         if self.kind in ("quadratic", "cubic"):
             params = tuple((1.0 - u, -v) for u, v in reversed(self.params))
@@ -232,7 +233,7 @@ class Panel:
         p = np.asarray(points2d, dtype=float).reshape(-1, 2)
         return p @ self.rotation_matrix()[:, :2].T + self.translation
 
-    def copy(self) -> "Panel":
+    def copy(self) -> Panel:
         return Panel(self.name, self.vertices.copy(), [_copy.copy(e) for e in self.edges],
                      self.translation.copy(), self.rotation.copy(), self.label)
 
@@ -275,7 +276,7 @@ class Pattern:
     def n_panels(self) -> int:
         return len(self.panels)
 
-    def copy(self) -> "Pattern":
+    def copy(self) -> Pattern:
         return Pattern(self.name, {k: p.copy() for k, p in self.panels.items()},
                        [Stitch(s.a, s.b, s.right_wrong) for s in self.stitches], _copy.deepcopy(self.meta))
 
@@ -295,13 +296,9 @@ class Pattern:
 
     def validate(self, file=None) -> list:
         """All geometric/topological/stitch problems (see :mod:`sewnb.pattern.validate`)."""
-        from .validate import validate_pattern
-
         return validate_pattern(self, file=file)
 
-    def check(self, file=None) -> "Pattern":
+    def check(self, file=None) -> Pattern:
         """Raise :class:`~sewnb.core.errors.PatternError` on the first problem; return self if valid."""
-        from .validate import raise_first
-
         raise_first(self.validate(file=file))
         return self

@@ -159,13 +159,3 @@ def validate_pattern(pattern, file=None) -> list[Problem]:
         structural = panel_structure_problems(panel, file)
         out += structural or panel_geometry_problems(panel, file)
     return out + stitch_problems(pattern, file)
-
-
-def validate_file(path) -> list[Problem]:
-    """Every problem of a spec file: structural ones from the reader, then the pattern's."""
-    from .gcio import read_pattern_file
-
-    pattern, problems = read_pattern_file(path)
-    if pattern is not None:
-        problems = problems + validate_pattern(pattern, file=str(path))
-    return problems

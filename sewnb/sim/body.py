@@ -1,6 +1,6 @@
-"""A parametric body in GarmentCode's frame, its smooth signed distance, and OBJ bodies.
+"""A parametric body in GarmentCode's frame, its smooth signed distance, and the draped-on body.
 
-Frame (DESIGN.md section 4): cm, Y up, feet at y = 0, facing +Z, A-pose; the body's right side
+Frame (docs/ARCHITECTURE.md §3): cm, Y up, feet at y = 0, facing +Z, A-pose; the body's right side
 is at -X. The body is a union of primitives blended with a log-sum-exp smooth minimum
 ``d = -k log sum_i exp(-d_i / k)``:
 
@@ -9,17 +9,20 @@ is at -X. The body is a union of primitives blended with a log-sum-exp smooth mi
 * round cones (capsules with two radii) for neck, arms (shoulder-elbow-wrist-hand) and legs
   (hip-knee-ankle-toe), and an ellipsoid head.
 
-The primitives of the default body were fitted once (:func:`fit_to_mesh`) to GarmentCode's
-``mean_all.obj`` and are embedded below (``FIT_MEAN_ALL``), so sewnb needs no shared data.
-Other bodies are obtained from GarmentCode measurement names (``height``, ``waist``, ``bust``,
-``hips``, ``shoulder_w``, ``arm_length``, ``arm_pose_angle``, ...): vertical key levels
-(hip, waist, bust, neck base) are remapped piecewise-linearly, torso sections scale with the
-matching circumference, limbs with ``arm_length``/``leg_circ``/``wrist``. Everything is torch,
-so the SDF is differentiable in position and in the measurements.
+The primitives of the default body were fitted once (:func:`sewnb.sim.body_fit.fit_to_mesh`) to
+GarmentCode's ``mean_all.obj`` and are embedded below (``FIT_MEAN_ALL``), so sewnb needs no
+shared data. Other bodies are obtained from GarmentCode measurement names (``height``, ``waist``,
+``bust``, ``hips``, ``shoulder_w``, ``arm_length``, ``arm_pose_angle``, ...; defaults
+``MEAN_ALL`` from :mod:`sewnb.garments.body_measurements`): vertical key levels (hip, waist,
+bust, neck base) are remapped piecewise-linearly, torso sections scale with the matching
+circumference, limbs with ``arm_length``/``leg_circ``/``wrist``. Everything is torch, so the SDF
+is differentiable in position and in the measurements.
 
-Any OBJ body can be used for collisions via :class:`MeshBody` (metres are converted to cm);
-both body kinds bake to an :class:`SDFGrid` (cached in ``sewnb.cache_dir()``) that the drape
-queries with trilinear interpolation (``grid_sample`` in torch).
+:func:`load_body` opens a body from a spec (the default body, measurements, a measurements YAML
+or a mesh file, the latter as a :class:`~sewnb.sim.mesh_body.MeshBody`); :func:`drape_body` picks
+the body a garment is draped on (legs apart for pants). Both body kinds bake to an
+:class:`~sewnb.sim.sdf_grid.SDFGrid` (cached in ``sewnb.cache_dir()``) that the drape queries
+with trilinear interpolation.
 """
 from __future__ import annotations
 
@@ -30,30 +33,20 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ..core.errors import ConfigError, SewnbError
-
-# GarmentCode's default body, ``mean_all.yaml`` (GarmentCode, Korosteleva & Sorkine-Hornung
-# 2023; shared/data/bodies/mean_all.yaml), cm and degrees.
-MEAN_ALL = {
-    "arm_length": 53.9697, "arm_pose_angle": 45.483, "armscye_depth": 12.8679,
-    "back_width": 47.6761, "bum_points": 18.2342, "bust": 99.8407, "bust_line": 25.6947,
-    "bust_points": 16.9463, "crotch_hip_diff": 8.81363, "head_l": 26.3262, "height": 171.99,
-    "hip_back_width": 54.8237, "hip_inclination": 9.86489, "hips": 103.478,
-    "hips_line": 23.4837, "leg_circ": 60.2039, "neck_w": 18.9328, "shoulder_incl": 21.6777,
-    "shoulder_w": 36.4568, "underbust": 86.2455, "vert_bust_line": 21.1388, "waist": 84.3338,
-    "waist_back_width": 39.1358, "waist_line": 36.8913, "waist_over_bust_line": 40.5603,
-    "wrist": 16.5945,
-}
+from ..core.errors import ConfigError
+from ..garments.body_measurements import MEAN_ALL, load_measurements
+from .mesh_body import MeshBody
+from .sdf_grid import SDFGrid, project_to_zero, surface_nets
 
 N_LEVELS = 12
 
 # Outward rotation (degrees) of each leg about its hip joint that best matches GarmentCode's
 # legs-apart body ``mean_all_apart.obj``: the argmin over 0.5-degree steps of the mean |SDF| of
-# the OBJ's leg surface (``fit_leg_spread``; the numbers are printed by benchmarks/bench_drape.py).
+# the OBJ's leg surface (``body_fit.fit_leg_spread``; the numbers are printed by benchmarks/bench_drape.py).
 APART_LEG_SPREAD = 4.5
 
-# Primitives of mean_all fitted by ``fit_to_mesh`` (see that function; cm). Regenerate with
-# ``python -c "import sewnb.sim.body as b; b.print_fit()"`` when shared/data is present.
+# Primitives of mean_all fitted by ``body_fit.fit_to_mesh`` (see that function; cm). Regenerate with
+# ``python -c "import sewnb.sim.body_fit as f; f.print_fit()"`` when shared/data is present.
 FIT_MEAN_ALL = {
     'torso_y': [78.961, 151.355],
     'levels': [
@@ -212,7 +205,7 @@ class Body:
         self.name = ("mean_all" if measurements is None else "custom") + ("_apart" if leg_spread else "")
         self._prims = self._morph()
 
-    def apart(self, spread: float | None = None) -> "Body":
+    def apart(self, spread: float | None = None) -> Body:
         """The same body with the legs apart (``APART_LEG_SPREAD`` degrees each, the pose of
         GarmentCode's ``mean_all_apart.obj``, on which GarmentCodeData drapes pants)."""
         spread = APART_LEG_SPREAD if spread is None else spread
@@ -325,7 +318,7 @@ class Body:
         h.update(_flat_from_params({k: v.detach() for k, v in self.base.items()}).numpy().tobytes())
         return "param_" + h.hexdigest()[:16]
 
-    def grid(self, spacing: float = 1.0, cache: bool = True) -> "SDFGrid":
+    def grid(self, spacing: float = 1.0, cache: bool = True) -> SDFGrid:
         """The SDF baked on a regular grid (cached in ``sewnb.cache_dir()``)."""
         return SDFGrid.cached(self.key(), spacing, self.bounds(), self.sdf_numpy, cache)
 
@@ -345,193 +338,6 @@ class Body:
         return g.numpy()
 
 
-# --------------------------------------------------------------------------- SDF grids
-class SDFGrid:
-    """Signed distance sampled on a regular grid; trilinear queries (numpy or torch)."""
-
-    def __init__(self, values: np.ndarray, origin, spacing: float, key: str | None = None):
-        self.values = np.ascontiguousarray(values, dtype=np.float32)  # (nx, ny, nz)
-        self.origin = np.asarray(origin, np.float64)
-        self.spacing = float(spacing)
-        self.key = key  # the cache key it was baked under (None: not cached)
-        self.closed_r = 0.0  # > 0: the values are a closing by this radius (closed())
-        self._torch = None
-
-    @property
-    def shape(self):
-        return self.values.shape
-
-    @classmethod
-    def cached(cls, key: str, spacing: float, bounds: np.ndarray, fn, cache: bool = True):
-        from ..core.config import cache_dir
-        from ..core.fileio import atomic_open
-
-        path = Path(cache_dir()) / "sdf" / f"{key}_h{spacing:g}.npz"
-        if cache and path.exists():
-            z = np.load(path)
-            return cls(z["values"], z["origin"], float(z["spacing"]), key)
-        lo, hi = bounds
-        n = np.ceil((hi - lo) / spacing).astype(int) + 1
-        axes = [lo[i] + spacing * np.arange(n[i]) for i in range(3)]
-        pts = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
-        vals = fn(pts).reshape(tuple(n))
-        g = cls(vals, lo, spacing, key)
-        if cache:
-            with atomic_open(path, "wb") as f:
-                np.savez(f, values=g.values, origin=g.origin, spacing=g.spacing)
-        return g
-
-    def closed(self, r: float, band: float = 4.0) -> "SDFGrid":
-        """The SDF of the body closed by a ball of radius ``r`` (dilated by r, then eroded by
-        r): slits and notches narrower than ``2 r`` are filled (between the thighs, the
-        crotch, the armpits), convex parts are unchanged. With ``e(x)`` the distance to the
-        outside of the dilation ``{d >= r}``, the closed body's SDF is ``d`` where ``d >= r``
-        and ``r - e`` (a lower bound of the distance to it) elsewhere; ``e`` is the distance
-        to the tangent plane of the nearest of dense samples of the ``d = r`` level set (exact
-        for planes; KD-tree), for grid points above
-        ``-band`` (deeper ones keep ``d``). The result never exceeds ``d``, so a point
-        outside the closed body is outside the body. Cached next to the grid."""
-        if r <= 0 or self.closed_r >= r:
-            return self
-        from ..core.config import cache_dir
-        from ..core.fileio import atomic_open
-
-        path = Path(cache_dir()) / "sdf" / f"{self.key}_h{self.spacing:g}_closed{r:g}.npz" if self.key else None
-        if path is not None and path.exists():
-            g = SDFGrid(np.load(path)["values"], self.origin, self.spacing, f"{self.key}_closed{r:g}")
-            g.closed_r = r
-            return g
-        import trimesh
-
-        from ..core.spatial import kdtree
-
-        V = self.values.astype(np.float64)
-        sel = (V < r) & (V > -band)
-        if not sel.any():
-            return self
-        v, f = surface_nets(self.values - r, self.origin, self.spacing)
-        if not len(f):
-            return self
-        mesh = trimesh.Trimesh(v, f, process=False)
-        n = int(np.ceil(mesh.area / (0.25 * self.spacing) ** 2))
-        pts, fid = trimesh.sample.sample_surface(mesh, n, seed=np.random.default_rng(0))
-        idx = np.argwhere(sel)
-        x = self.origin + self.spacing * idx
-        e, j = kdtree(pts).query(x)
-        along = np.abs(((x - pts[j]) * mesh.face_normals[fid[j]]).sum(1))  # to the sample's tangent plane
-        e = np.where(along > 0.9 * e, along, e)
-        out = V.copy()
-        out[sel] = np.minimum(V[sel], r - e)
-        g = SDFGrid(out, self.origin, self.spacing, f"{self.key}_closed{r:g}" if self.key else None)
-        g.closed_r = r
-        if path is not None:
-            with atomic_open(path, "wb") as fh:
-                np.savez(fh, values=g.values)
-        return g
-
-    def query(self, p: np.ndarray, with_grad: bool = True):
-        """Trilinear SDF (and its gradient) at points (N, 3); outside the grid the distance
-        grows with the distance to the grid box."""
-        p = np.asarray(p, np.float64)
-        u = (p - self.origin) / self.spacing
-        n = np.array(self.values.shape)
-        uc = np.clip(u, 0, n - 1 - 1e-6)
-        i = np.floor(np.nan_to_num(uc)).astype(np.int64)  # NaN points give NaN distances
-        f = uc - i
-        s0, s1 = n[1] * n[2], n[2]  # the 8 corners in one gather from the flat values
-        corners = np.array([a * s0 + b * s1 + cc for a in (0, 1) for b in (0, 1) for cc in (0, 1)])
-        base = i[:, 0] * s0 + i[:, 1] * s1 + i[:, 2]
-        c = self.values.ravel()[base[:, None] + corners].astype(np.float64).reshape(-1, 2, 2, 2)
-        fx, fy, fz = f[:, 0:1, None], f[:, 1], f[:, 2]
-        cx = c[:, 0] * (1 - fx) + c[:, 1] * fx  # (N,2,2) over y,z
-        cy = cx[:, 0] * (1 - fy[:, None]) + cx[:, 1] * fy[:, None]  # (N,2) over z
-        d = cy[:, 0] * (1 - fz) + cy[:, 1] * fz
-        outside = np.linalg.norm((u - uc) * self.spacing, axis=1)
-        d = d + outside + np.where(np.isfinite(p).all(1), 0.0, np.nan)
-        if not with_grad:
-            return d
-        gz = cy[:, 1] - cy[:, 0]
-        gy = (cx[:, 1] - cx[:, 0])
-        gy = gy[:, 0] * (1 - fz) + gy[:, 1] * fz
-        dxz = c[:, 1] - c[:, 0]  # (N,2,2)
-        dxz = dxz[:, 0] * (1 - fy[:, None]) + dxz[:, 1] * fy[:, None]
-        gx = dxz[:, 0] * (1 - fz) + dxz[:, 1] * fz
-        g = np.stack([gx, gy, gz], 1) / self.spacing
-        return d, g
-
-    def query_torch(self, p: torch.Tensor) -> torch.Tensor:
-        """Differentiable trilinear SDF at points (N, 3) via ``grid_sample``."""
-        if self._torch is None:
-            self._torch = torch.from_numpy(self.values).permute(2, 1, 0)[None, None]  # (1,1,z,y,x)
-        n = torch.tensor(self.values.shape, dtype=p.dtype)
-        u = (p - torch.as_tensor(self.origin, dtype=p.dtype)) / self.spacing
-        g = 2 * u / (n - 1) - 1
-        V = self._torch.to(p.dtype)
-        d = torch.nn.functional.grid_sample(V, g.reshape(1, -1, 1, 1, 3), mode="bilinear",
-                                            padding_mode="border", align_corners=True).reshape(-1)
-        uc = torch.minimum(torch.maximum(u, torch.zeros_like(u)), n - 1)
-        out = (((u - uc) * self.spacing) ** 2).sum(-1)
-        return d + torch.sqrt(out + 1e-12) - 1e-6  # smooth at 0: twice differentiable
-
-
-class MeshBody:
-    """A body given as a triangle mesh (e.g. GarmentCode's OBJ, metres -> cm) for collisions.
-
-    The SDF grid uses the distance to dense surface samples (KD-tree) with the sign of the
-    nearest sample's normal, so it is fast (seconds) and cached by file hash.
-    """
-
-    kind = "mesh"
-
-    def __init__(self, path, scale: float | None = None):
-        import trimesh
-
-        self.path = Path(path)
-        if not self.path.exists():
-            raise SewnbError(f"body mesh not found: {self.path}", file=str(self.path))
-        mesh = trimesh.load(self.path, process=False, force="mesh")
-        if scale is None:  # GarmentCode bodies are in metres
-            scale = 100.0 if mesh.extents.max() < 5.0 else 1.0
-        mesh.apply_scale(scale)
-        self.scale = scale
-        self.name = self.path.stem
-        self.trimesh = mesh
-        self._grid = None
-
-    def key(self) -> str:
-        return "mesh_" + hashlib.sha1(self.path.read_bytes() + str(self.scale).encode()).hexdigest()[:16]
-
-    def bounds(self, margin: float = 5.0) -> np.ndarray:
-        return self.trimesh.bounds + np.array([[-margin], [margin]])
-
-    def sdf_numpy(self, p: np.ndarray, n_samples: int = 400_000, band: float = 4.0) -> np.ndarray:
-        """Distance to dense surface samples, signed by the nearest sample's normal. Within
-        ``band`` cm a dense KD-tree; farther a coarse one (a KD-tree query far from a surface
-        sampled this densely is pathologically slow)."""
-        from ..core.spatial import kdtree
-
-        p = np.asarray(p, np.float64)
-        pts, nrm = surface_samples(self.trimesh, n_samples, seed=0)
-        d, j = kdtree(pts).query(p, distance_upper_bound=band)
-        far = ~np.isfinite(d)
-        if far.any():
-            step = max(1, n_samples // 20_000)
-            d[far], jf = kdtree(pts[::step]).query(p[far])
-            j[far] = jf * step
-        sign = np.sign(((p - pts[j]) * nrm[j]).sum(1))
-        sign[sign == 0] = 1
-        return (d * sign).astype(np.float32)
-
-    def grid(self, spacing: float = 1.0, cache: bool = True) -> SDFGrid:
-        return SDFGrid.cached(self.key(), spacing, self.bounds(), self.sdf_numpy, cache)
-
-    def sdf(self, p) -> torch.Tensor:
-        return self.grid().query_torch(torch.as_tensor(p, dtype=torch.float32))
-
-    def mesh(self, spacing: float = 1.0):
-        return self.trimesh
-
-
 def load_body(spec=None, **measurements):
     """``None``/"mean_all" -> default parametric body; a dict or YAML path of GarmentCode
     measurements -> parametric body; an ``.obj``/``.ply`` path -> :class:`MeshBody`."""
@@ -540,190 +346,25 @@ def load_body(spec=None, **measurements):
     if isinstance(spec, dict):
         return Body({**spec, **measurements})
     path = Path(spec)
-    if path.suffix.lower() in (".yaml", ".yml"):
-        import yaml
-
-        try:
-            data = yaml.safe_load(path.read_text())
-        except Exception as e:  # noqa: BLE001
-            raise ConfigError(f"cannot read body measurements: {e}", file=str(path)) from e
-        data = data.get("body", data) if isinstance(data, dict) else None
-        if not isinstance(data, dict):
-            raise ConfigError("body measurements YAML must map names to numbers", file=str(path))
-        return Body({k: v for k, v in data.items() if k in MEAN_ALL})
+    if path.suffix.lower() in (".yaml", ".yml"):  # derived ``_`` keys and unknown names are dropped
+        return Body({k: v for k, v in load_measurements(path).items() if k in MEAN_ALL})
     return MeshBody(path)
 
 
-# --------------------------------------------------------------------------- iso-surfaces
-def surface_nets(values: np.ndarray, origin, spacing: float):
-    """Zero level of a grid as a quad-dominant mesh (naive surface nets, split to triangles).
-
-    One vertex per cell with a sign change (mean of its edge crossings); one quad per grid
-    edge with a sign change, joining the four cells around it, oriented outward.
-    """
-    v = values
-    inside = v < 0
-    nx, ny, nz = v.shape
-    corners = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)])
-    cell_edges = [(i, j) for i in range(8) for j in range(i + 1, 8) if np.abs(corners[i] - corners[j]).sum() == 1]
-    cv = np.stack([v[a:nx - 1 + a, b:ny - 1 + b, c:nz - 1 + c] for a, b, c in corners], -1)  # cells x 8
-    cin = cv < 0
-    active = cin.any(-1) & ~cin.all(-1)
-    idx = np.full(active.shape, -1, np.int64)
-    cells = np.argwhere(active)
-    idx[active] = np.arange(len(cells))
-    cva = cv[active]
-    acc = np.zeros((len(cells), 3))
-    cnt = np.zeros(len(cells))
-    for i, j in cell_edges:
-        a, b = cva[:, i], cva[:, j]
-        cross = (a < 0) != (b < 0)
-        t = np.where(cross, a / np.where(cross, a - b, 1.0), 0.0)
-        pos = corners[i] + t[:, None] * (corners[j] - corners[i])
-        acc += np.where(cross[:, None], pos, 0)
-        cnt += cross
-    verts = (cells + acc / np.maximum(cnt, 1)[:, None]) * spacing + np.asarray(origin)
-    faces = []
-    for axis in range(3):
-        o1, o2 = [(a) for a in range(3) if a != axis]
-        sl_a = [slice(None)] * 3
-        sl_b = [slice(None)] * 3
-        sl_a[axis] = slice(0, -1)
-        sl_b[axis] = slice(1, None)
-        ia, ib = inside[tuple(sl_a)], inside[tuple(sl_b)]
-        edge = ia != ib
-        # interior edges only: the four surrounding cells must exist
-        e = np.argwhere(edge)
-        ok = (e[:, o1] >= 1) & (e[:, o2] >= 1) & (e[:, o1] < v.shape[o1] - 1) & (e[:, o2] < v.shape[o2] - 1)
-        ok &= e[:, axis] < v.shape[axis] - 1
-        e = e[ok]
-        flip = ia[tuple(e.T)]  # inside -> outside along +axis
-        def cell(d1, d2):
-            c = e.copy()
-            c[:, o1] -= d1
-            c[:, o2] -= d2
-            return idx[tuple(c.T)]
-        q = np.stack([cell(1, 1), cell(0, 1), cell(0, 0), cell(1, 0)], 1)
-        q = np.where(flip[:, None], q, q[:, ::-1])
-        if axis == 1:
-            q = q[:, ::-1]
-        faces.append(np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]]))
-    f = np.concatenate(faces)
-    f = f[(f >= 0).all(1)]
-    return verts, f
+def has_pants(panel_names) -> bool:
+    """GarmentCode names pants panels ``pant_*`` (``pant_f_l``, ``pant_r_cuff_b``, ...)."""
+    return any(str(n).lower().startswith("pant") for n in panel_names)
 
 
-def project_to_zero(v: np.ndarray, sdf, grad, steps: int = 3) -> np.ndarray:
-    """Newton steps ``v <- v - d(v) grad d / |grad d|^2`` onto the zero level."""
-    for _ in range(steps):
-        d = sdf(v)
-        g = grad(v)
-        g2 = np.maximum((g * g).sum(1, keepdims=True), 1e-6)
-        v = v - np.clip(d[:, None], -1.0, 1.0) * g / g2
-    return v
-
-
-# --------------------------------------------------------------------------- fitting & checks
-def mean_all_obj() -> Path | None:
-    from ..core.config import shared_data_dir
-
-    d = shared_data_dir()
-    p = d / "bodies" / "mean_all.obj" if d else None
-    return p if p and p.exists() else None
-
-
-def surface_samples(mesh, n: int, seed: int = 0):
-    import trimesh
-
-    pts, fid = trimesh.sample.sample_surface(mesh, n, seed=np.random.default_rng(seed))
-    return pts, mesh.face_normals[fid]
-
-
-def torso_mask(pts: np.ndarray, m: dict = MEAN_ALL) -> np.ndarray:
-    """Points of the torso: between hip and neck levels and within the shoulder width."""
-    L = {k: float(v) for k, v in key_levels(m).items()}
-    return (pts[:, 1] > L["hip"]) & (pts[:, 1] < L["neck"]) & (np.abs(pts[:, 0]) < 0.55 * m["shoulder_w"])
-
-
-def compare_to_mesh(body: Body, mesh, n: int = 20_000) -> dict:
-    """Distances (cm) of ``mesh``'s surface samples to the body's zero level.
-
-    ``sdf_*`` use |SDF| (a bound on the distance); ``mesh_*`` use the exact distance to the
-    display mesh (trimesh closest point)."""
-    pts, _ = surface_samples(mesh, n, seed=1)
-    d = np.abs(body.sdf_numpy(pts))
-    m = {k: float(_t(v)) for k, v in body.measurements.items()}
-    t = torso_mask(pts, m)
-    legs = pts[:, 1] < float(key_levels(m)["hip"]) - 5.0
-    return {"sdf_mean_all": float(d.mean()), "sdf_mean_torso": float(d[t].mean()), "sdf_mean_legs": float(d[legs].mean()),
-            "sdf_p95_all": float(np.percentile(d, 95)), "sdf_p95_torso": float(np.percentile(d[t], 95))}
-
-
-def fit_leg_spread(mesh, body: Body | None = None, angles=np.arange(0.0, 10.01, 0.5), n: int = 20_000):
-    """(best angle, {angle: mean |SDF| of the mesh's leg surface}) over ``angles`` (degrees)."""
-    body = body or Body()
-    err = {float(a): compare_to_mesh(body.apart(float(a)), mesh, n)["sdf_mean_legs"] for a in angles}
-    return min(err, key=err.get), err
-
-
-def initial_params_from_mesh(mesh) -> dict:
-    """Starting primitives read off the mesh (torso slices) and the A-pose skeleton."""
-    v = mesh.vertices
-    y0, y1 = 80.0, 150.0
-    lev = []
-    for y in np.linspace(y0, y1, N_LEVELS):
-        s = v[(np.abs(v[:, 1] - y) < 1.5) & (np.abs(v[:, 0]) < 24)]
-        a = np.abs(s[:, 0]).max()
-        c = 0.5 * (s[:, 2].max() + s[:, 2].min())
-        lev.append([a, s[:, 2].max() - c, c - s[:, 2].min(), c])
-    return {
-        "torso_y": [y0, y1], "levels": lev, "neck": [[0, 142, -2.0], [0, 155, 1.0]], "neck_r": [6.0, 5.5],
-        "head_c": [0, 161, 2.0], "head_r": [8.0, 11.0, 10.0],
-        "arm": [[18, 132, -2.0], [37, 115, -1.0], [56, 98, 3.0], [63, 89, 5.0]], "arm_r": [5.5, 4.2, 3.0, 2.5],
-        "leg": [[10, 86, -1.0], [10.5, 48, -2.0], [10.5, 9, -3.0], [10.5, 2.5, 8.0]], "leg_r": [9.0, 5.8, 3.6, 3.0],
-    }
-
-
-def fit_to_mesh(mesh, steps: int = 1500, n: int = 30_000, lr: float = 0.05, seed: int = 0, verbose=True) -> dict:
-    """Fit the primitives so that ``sdf(p + delta n) = delta`` for surface samples p with
-    normals n and offsets delta in [-2, 3] cm (L1), by Adam. Returns the parameter dict."""
-    from tqdm.auto import tqdm
-
-    pts, nrm = surface_samples(mesh, n, seed)
-    rng = np.random.default_rng(seed)
-    delta = np.where(rng.random(n) < 0.4, 0.0, rng.uniform(-2.0, 3.0, n))
-    x = torch.tensor(pts + delta[:, None] * nrm, dtype=torch.float32)
-    target = torch.tensor(delta, dtype=torch.float32)
-    w = torch.tensor(np.where(torso_mask(pts), 2.0, 1.0), dtype=torch.float32)
-    flat = _flat_from_params(initial_params_from_mesh(mesh)).clone().requires_grad_(True)
-    opt = torch.optim.Adam([flat], lr=lr)
-    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, steps)
-    bar = tqdm(range(steps), disable=not verbose, desc="fit body")
-    for _ in bar:
-        body = Body(params=_params_from_flat(flat))
-        d = smooth_union(body.primitive_distances(x), body.blend)
-        loss = (w * (d - target).abs()).mean()
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
-        sched.step()
-        bar.set_postfix(loss=float(loss.detach()))
-    return {k: np.round(v.detach().numpy().astype(np.float64), 3).tolist() for k, v in _params_from_flat(flat).items()}
-
-
-def print_fit(steps: int = 400):
-    """Fit to shared/data's mean_all.obj and print the ``FIT_MEAN_ALL`` literal."""
-    import trimesh
-
-    p = mean_all_obj()
-    if p is None:
-        raise SewnbError("shared/data/bodies/mean_all.obj is absent; cannot fit")
-    mesh = trimesh.load(p, process=False)
-    mesh.apply_scale(100.0)
-    fit = fit_to_mesh(mesh, steps=steps)
-    print("FIT_MEAN_ALL = {")
-    for k, v in fit.items():
-        print(f"    {k!r}: {v},")
-    print("}")
-    print(compare_to_mesh(Body(params=fit), mesh))
-    return fit
+def drape_body(panel_names, body=None, pants_apart: bool = True):
+    """The body a garment is draped on: ``body`` (default mean_all), or, for a garment with
+    pants and ``pants_apart``, that parametric body with its legs apart
+    (:meth:`sewnb.sim.body.Body.apart`). GarmentCodeData does the same: its sampler drapes every
+    design with pants on ``mean_all_apart`` (thighs a few cm apart), since between straight
+    legs the crotch seam is pulled up into the slit between the thighs, narrower than the
+    cloth's collision offset, where no position is outside the body. Mesh bodies are used as
+    given (they cannot be re-posed)."""
+    body = load_body() if body is None else body
+    if pants_apart and isinstance(body, Body) and not body.leg_spread and has_pants(panel_names):
+        return body.apart()
+    return body

@@ -1,6 +1,6 @@
 """Draping success rate (DSR): GarmentCodeData's failure kinds, scaled to the mesh resolution.
 
-GarmentCodeData (DESIGN.md section 6) fails a sample when loading/stitching/triangulation fails,
+GarmentCodeData (docs/ARCHITECTURE.md §5) fails a sample when loading/stitching/triangulation fails,
 the run crashes, it is not static after its frame budget (static: < 1.5 % of vertices move more
 than 0.03 cm per frame), more than 35 cloth edges cross the body, or more than 300 cloth edges
 pierce non-adjacent cloth triangles - counts at its ~1 cm triangulation. Both counts are of edges
@@ -185,10 +185,12 @@ def drape_file(path, body=None, cfg=None, out_dir=None, grid_spacing: float = 1.
     (a build failure is a failed sample). Writes the welded mesh to ``out_dir`` if given."""
     from pathlib import Path
 
-    from .drape import DrapeConfig, drape_body, place_and_drape
     from ..core.errors import SewnbError
-    from .panel_mesh import garment_mesh
     from ..pattern import load_pattern
+    from .body import drape_body
+    from .config import DrapeConfig
+    from .drape import place_and_drape
+    from .panel_mesh import garment_mesh
 
     cfg = cfg or DrapeConfig()
     path = Path(path)
@@ -201,7 +203,7 @@ def drape_file(path, body=None, cfg=None, out_dir=None, grid_spacing: float = 1.
     except (SewnbError, ValueError, KeyError, IndexError) as e:
         row.update(panels=-1, failures=["build"], error=str(e)[:200], seconds=round(time.time() - t0, 2))
         return row
-    body = drape_body(gm.panel_names, body, cfg)
+    body = drape_body(gm.panel_names, body, cfg.pants_apart)
     grid = body.grid(grid_spacing)
     try:
         gm, result = place_and_drape(gm, body, grid, cfg)

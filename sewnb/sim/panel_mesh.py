@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.errors import PatternError
+from ..core.unionfind import UnionFind
 
 ATTACH_LABELS = ("lower_interface", "strapless_top")
 
@@ -65,22 +66,13 @@ class GarmentMesh:
         return mesh_edges(self.faces)
 
     def weld_map(self) -> np.ndarray:
-        """(V,) representative vertex of each seam-welded group (pairs with t in {0, 1})."""
-        parent = np.arange(self.n_vertices)
-
-        def find(a):
-            while parent[a] != a:
-                parent[a] = parent[parent[a]]
-                a = parent[a]
-            return a
-
+        """(V,) representative vertex of each seam-welded group (pairs with t in {0, 1}): the
+        group's smallest vertex index."""
+        groups = UnionFind(self.n_vertices)
         for (i, j, k), t in zip(self.seams, self.seam_t):
-            other = j if t < 0.5 else k
             if min(t, 1 - t) < 1e-6:
-                ra, rb = find(i), find(other)
-                if ra != rb:
-                    parent[max(ra, rb)] = min(ra, rb)
-        return np.array([find(a) for a in range(self.n_vertices)])
+                groups.union(i, j if t < 0.5 else k)
+        return groups.roots()
 
     def welded(self, x: np.ndarray):
         """(vertices, faces, index map) of ``x`` with seam pairs merged (mean position)."""
@@ -234,25 +226,17 @@ def seam_segment_counts(pattern, h: float) -> dict:
         for i, L in enumerate(p.edge_lengths()):
             keys[(name, i)] = len(n)
             n.append(max(1, int(np.ceil(L / h - 1e-9))))
-    parent = list(range(len(n)))
-
-    def find(a):
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
-
+    groups = UnionFind(len(n))
     for st in pattern.stitches:
         for side in (st.a, st.b):
             if side not in keys:
                 raise PatternError(f"stitch names a missing edge {side}", panel=side[0], edge=side[1])
-        ra, rb = find(keys[st.a]), find(keys[st.b])
-        parent[ra] = rb
+        groups.union(keys[st.a], keys[st.b])
+    root = groups.roots()
     best = {}
-    for k, i in keys.items():
-        r = find(i)
+    for i, r in enumerate(root):
         best[r] = max(best.get(r, 0), n[i])
-    return {k: best[find(i)] for k, i in keys.items()}
+    return {k: best[root[i]] for k, i in keys.items()}
 
 
 def mesh_panels(pattern, resolution: float = 2.0) -> dict:
@@ -340,7 +324,7 @@ def garment_mesh(pattern, resolution: float = 2.0) -> GarmentMesh:
 
 
 def triangle_quality(v: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """``q = 4 sqrt(3) A / (l1^2 + l2^2 + l3^2)`` per triangle (1 = equilateral; DESIGN 2.9)."""
+    """``q = 4 sqrt(3) A / (l1^2 + l2^2 + l3^2)`` per triangle (1 = equilateral; docs/ARCHITECTURE.md §6)."""
     p0, p1, p2 = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
     if v.shape[1] == 2:
         A = np.abs(_signed_areas(v, f))

@@ -1,6 +1,6 @@
 """Notebook 07 helpers: a demo garment, drape-and-render, and the body-measurement widget.
 
-Widget pattern (DESIGN.md section 4): :func:`drape_on_body` is the pure compute function,
+Widget pattern (docs/ARCHITECTURE.md §3): :func:`drape_on_body` is the pure compute function,
 :class:`DrapeController` updates matplotlib artists, :func:`measurement_widget` returns
 ``(widget, controller)`` so tests can set ``slider.value`` and check what changed.
 """
@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..sim.body import MEAN_ALL, Body, key_levels
 from ..pattern import Edge, Panel, Pattern, Stitch
+from ..sim.body import MEAN_ALL, Body, key_levels
 
 
 def demo_skirt(length: float = 45.0, flare: float = 12.0, ease: float = 8.0) -> Pattern:
@@ -35,13 +35,15 @@ def drape_on_body(pattern, measurements: dict | None = None, resolution: float =
                   grid_spacing: float = 1.0):
     """Pure compute: (body, garment mesh, drape result, DSR row) for one set of measurements
     (the body SDF grid at ``grid_spacing`` cm; coarser re-bakes faster for new bodies)."""
-    from ..sim.drape import DrapeConfig, drape_body, place_and_drape
+    from ..sim.body import drape_body
+    from ..sim.config import DrapeConfig
+    from ..sim.drape import place_and_drape
     from ..sim.dsr import Thresholds, check
     from ..sim.panel_mesh import garment_mesh
 
     cfg = DrapeConfig(resolution=resolution, max_frames=max_frames)
     gm = garment_mesh(pattern, resolution)
-    body = drape_body(gm.panel_names, Body(measurements), cfg)  # legs apart for pants
+    body = drape_body(gm.panel_names, Body(measurements), cfg.pants_apart)  # legs apart for pants
     grid = body.grid(grid_spacing)
     gm, res = place_and_drape(gm, body, grid, cfg)  # pre-wrapped round the body, as `drape` does
     return body, gm, res, check(gm, res, grid, Thresholds(resolution=resolution))

@@ -1,6 +1,6 @@
 """Widgets and helpers of notebooks 02 (fields and samples) and 04 (meshing and edges).
 
-Each widget is three pieces (DESIGN.md §4): a pure compute function (:func:`field_images`,
+Each widget is three pieces (docs/ARCHITECTURE.md §3): a pure compute function (:func:`field_images`,
 :func:`mesh_stages`), a controller that updates matplotlib artists (:class:`FieldsController`,
 :class:`MeshingController`) and a builder returning ``(widget, controller)``
 (:func:`fields_widget`, :func:`meshing_widget`) so a test can set ``controller.<control>.value``
@@ -12,6 +12,7 @@ import numpy as np
 
 from ..implicit import fields as F
 from ..implicit import meshing as M
+from ..pattern.folders import find_specs
 
 
 # ----------------------------------------------------------------------------- panels to look at
@@ -26,7 +27,7 @@ def sample_panels(limit: int = 12, max_patterns: int = 3):
     if shared is not None:
         sources.append(("real GCD samples", shared / "gcd_samples"))
     for what, root in sources:
-        files = F.spec_files(root)[:max_patterns] if root.is_dir() else []
+        files = find_specs(root)[:max_patterns] if root.is_dir() else []
         panels = {}
         for f in files:
             pat = load_pattern(f)
@@ -43,9 +44,9 @@ def sample_panels(limit: int = 12, max_patterns: int = 3):
 def load_vae(name: str | None = None):
     """``(vae, info)`` of a trained panel VAE in ``data_samples/checkpoints`` (the first whose name
     starts with "vae" unless ``name``), or ``(None, message)`` when none is shipped yet."""
-    from ..learn import checkpoints
     from ..core import config
     from ..core.errors import CheckpointError
+    from ..learn import checkpoints
     from ..models.vae import build_vae
 
     root = config.checkpoint_dir()

@@ -1,6 +1,6 @@
 """Latent explorer for notebook 03: slide between two panels' latents, or along PCA directions.
 
-Three layers (the widget convention of DESIGN.md section 4):
+Three layers (the widget convention of docs/ARCHITECTURE.md §3):
 
 * pure compute -- :func:`interpolate`, :func:`pca_basis` / :func:`pca_latent`, :func:`decode_view`
   (the decoded d_c / d_p on a grid, plus the mesh loop and the endpoints for one latent);

@@ -1,4 +1,4 @@
-"""The notebook map, the pipeline figure, and the ``key`` numbers notebooks assert.
+"""The notebook map and the pipeline figure of the tour.
 
 ``NOTEBOOKS`` is the single list of the tutorial's notebooks (number, slug, title, paper section).
 Numbers are contiguous; an entry whose file does not exist yet is *planned* (a later issue writes
@@ -10,8 +10,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..core.config import REPO_DIR
-
-KEY_PREFIX = "SEWNB-KEY"
 
 
 @dataclass(frozen=True)
@@ -49,7 +47,7 @@ NOTEBOOKS = [
 ]
 
 PIPELINE = [
-    # (box label, column, row) for the pipeline figure (DESIGN.md section 3)
+    # (box label, column, row) for the pipeline figure (docs/ARCHITECTURE.md §1)
     ("Pattern\n(panels, stitches)", 0, 1), ("SDF/UDF\nsamples", 1, 1), ("panel VAE\nz per panel", 2, 1),
     ("tokens\n[z, T, R]", 3, 1), ("DiT flow\n(± image, ± guidance)", 3, 0), ("meshing +\nendpoints", 2, 0),
     ("edges in 3D", 1, 0), ("stitch model", 0, 0), ("drape on body", 0, 2), ("render", 1, 2), ("estimation", 2, 2),
@@ -59,13 +57,6 @@ PIPELINE_ARROWS = [(0, 1), (1, 2), (2, 3), (3, 4), (4, 5), (5, 6), (6, 7), (7, 0
 
 def notebooks_dir() -> Path:
     return REPO_DIR / "notebooks"
-
-
-def key(name: str, value, fmt: str = "{:.4g}"):
-    """Print a number a notebook has just asserted; ``make tutorial`` collects these lines."""
-    shown = fmt.format(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
-    print(f"{KEY_PREFIX} {name} = {shown}")
-    return value
 
 
 def notebook_table() -> list[dict]:

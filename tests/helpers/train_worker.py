@@ -10,7 +10,7 @@ import signal
 import torch
 
 import sewnb
-from sewnb.learn.trainer import Trainer, TrainConfig
+from sewnb.learn.trainer import TrainConfig, Trainer
 
 
 class Points(torch.utils.data.Dataset):

@@ -32,7 +32,7 @@ CELLS = [
     model sews them, and a cloth solver drapes them on a body.
     """),
     code("""
-    from sewnb import tour
+    from sewnb.widgets import tour
     ax = tour.draw_pipeline()
     """),
     md("""
@@ -65,7 +65,7 @@ CELLS = [
     print(format_table(rows))
     ready = [r for r in rows if r["status"] == "ready"]
     assert ready[0]["notebook"] == "00_tour.ipynb"
-    tour.key("notebooks ready", len(ready), "{:d}")
+    sewnb.key("notebooks ready", len(ready), "{:d}")
     """),
     md("""
     ## Where things live
@@ -76,7 +76,7 @@ CELLS = [
     present beside the repository, are used for evaluation only — never for training.
     """),
     code("""
-    from sewnb import config
+    from sewnb.core import config
     print("data_samples :", config.data_dir())
     print("checkpoints  :", config.checkpoint_dir())
     print("cache        :", config.cache_dir())

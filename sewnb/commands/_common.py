@@ -1,0 +1,28 @@
+"""What the commands share: ``--json FILE``, ``<verb> <model>`` sub-commands, the command line
+that a run records in its metrics."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def command_line() -> str:
+    """This process's command line as a user would type it (``python -m sewnb ...``)."""
+    if sys.argv[0].endswith("__main__.py"):
+        return "python -m sewnb " + " ".join(sys.argv[1:])
+    return " ".join(sys.argv)
+
+
+def add_json_option(p: argparse.ArgumentParser) -> None:
+    """``--json FILE``: every report command writes its numbers as flat JSON too."""
+    p.add_argument("--json", metavar="FILE", default=None, help="also write the numbers as flat JSON")
+
+
+def add_model_subcommands(p: argparse.ArgumentParser, models: dict, verb: str) -> None:
+    """``python -m sewnb <verb> <model> ...``: ``models`` maps a model name to
+    ``(add_arguments(parser), run(args))``; later milestones add their models to the dict."""
+    msub = p.add_subparsers(dest="model", metavar="<model>", required=True)
+    for name, (add, func) in models.items():
+        mp = msub.add_parser(name, help=f"{verb} the {name}")
+        add(mp)
+        mp.set_defaults(func=func)
