@@ -10,7 +10,7 @@ MODE   ?= quick
 STAMP  := $(VENV)/.sewnb-installed
 NBTIMEOUT ?= 900
 
-.PHONY: setup tutorial test test-unit test-notebooks hygiene lab clean
+.PHONY: setup tutorial test test-unit test-notebooks hygiene lint lab clean
 
 setup: $(STAMP)
 
@@ -26,11 +26,15 @@ $(STAMP): pyproject.toml
 tutorial: $(STAMP)
 	$(BIN)/python -m sewnb tutorial --mode $(MODE) --out build/notebooks --json build/notebooks/summary.json
 
-## make test: notebook hygiene, unit tests, then every notebook executed by nbval in quick mode
-test: $(STAMP) hygiene test-unit test-notebooks
+## make test: notebook hygiene, lint, unit tests, then every notebook executed by nbval in quick mode
+test: $(STAMP) hygiene lint test-unit test-notebooks
 
 hygiene: $(STAMP)
 	$(BIN)/python -m pytest -q -p no:cacheprovider tests/test_notebook_hygiene.py
+
+## make lint: ruff with the settings in pyproject.toml [tool.ruff]
+lint: $(STAMP)
+	$(BIN)/ruff check sewnb tests benchmarks tools
 
 test-unit: $(STAMP)
 	SEWNB_THREADS=$${SEWNB_THREADS:-2} $(BIN)/python -m pytest -q -p no:cacheprovider --timeout=900 tests --ignore=tests/test_notebook_hygiene.py

@@ -82,8 +82,10 @@ def main(argv=None):
         gm, res = place_and_drape(garment_mesh(p, 2.0), body, grid, cfg)
         total = time.time() - t
         row = check(gm, res, grid, Thresholds(resolution=2.0))
-        rows.append({"what": f"drape {p.name} ({p.n_panels} panels, {gm.n_vertices} vertices, 2 cm)", "value": total, "unit": "s"})
-        rows.append({"what": f"  frames {res.frames}, failures: {','.join(row['failures']) or 'none'}", "value": float(res.frames), "unit": "frames"})
+        rows.append({"what": f"drape {p.name} ({p.n_panels} panels, {gm.n_vertices} vertices, 2 cm)",
+                     "value": total, "unit": "s"})
+        rows.append({"what": f"  frames {res.frames}, failures: {','.join(row['failures']) or 'none'}",
+                     "value": float(res.frames), "unit": "frames"})
     emit(rows, title="bench_drape", json_path=args.json, key="what")
 
 

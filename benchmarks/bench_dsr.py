@@ -115,11 +115,12 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--data", required=True, help="the folder given to 'sewnb drape --data'")
     ap.add_argument("--json", required=True, action="append",
-                    help="the file given to 'sewnb drape --json', or a '--rows' folder (repeatable: a run split in parts)")
+                    help="the file given to 'sewnb drape --json', or a '--rows' folder "
+                         "(repeatable: a run split in parts)")
     ap.add_argument("--out", default=None, help="also write the per-family numbers as flat JSON")
     ap.add_argument("--baseline", action="append", default=None,
-                    help="a 'sewnb drape --json' file or '--rows' folder of another run of the same samples (repeatable): "
-                         "print the garments gained and lost against it")
+                    help="a 'sewnb drape --json' file or '--rows' folder of another run of the same samples "
+                         "(repeatable): print the garments gained and lost against it")
     args = ap.parse_args(argv)
     from sewnb.commands.drape import drape_specs
 

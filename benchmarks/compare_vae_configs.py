@@ -1,7 +1,8 @@
 """Train variants of a VAE preset side by side and score them on validation panels only.
 
     SEWNB_THREADS=1 .venv/bin/python benchmarks/compare_vae_configs.py --data .cache/garments_600_seed1 \
-        --steps 1000 --variant base= --variant nf5=model.n_freq=5 --variant wide=model.dec_hidden=256,sampling.n_query=512
+        --steps 1000 --variant base= --variant nf5=model.n_freq=5 \
+        --variant wide=model.dec_hidden=256,sampling.n_query=512
 
 Each ``--variant NAME=KEY=VALUE[,KEY=VALUE...]`` overrides keys of the preset (``section.key``; the
 value is parsed as JSON, else kept as a string); ``NAME=`` is the preset itself. Every variant trains
@@ -73,7 +74,8 @@ def main(argv=None):
                      "endpoint_med_cm": s["endpoint_med_cm"], "length_ratio_med": s["length_ratio_med"],
                      "rippled_share": s["rippled_share"]})
         print(rows[-1], flush=True)
-    emit(rows, f"{args.preset} variants, {args.steps} steps, scored on {len(val_items)} validation panels of {args.data}",
+    emit(rows, f"{args.preset} variants, {args.steps} steps, "
+               f"scored on {len(val_items)} validation panels of {args.data}",
          args.json, key="variant")
     return 0
 

@@ -7,5 +7,5 @@ from .core.report import key  # noqa: E402
 
 __all__ = [
     "setup", "key", "run_mode", "is_quick", "by_mode", "data_dir", "checkpoint_dir", "cache_dir",
-    "SewnbError", "PatternError", "CheckpointError", "ConfigError",
+    "SewnbError", "PatternError", "CheckpointError", "ConfigError", "__version__",
 ]

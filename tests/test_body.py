@@ -111,7 +111,8 @@ def test_legs_apart_pose_turns_the_legs_out_about_the_hips():
     b, a = B.Body(), B.Body().apart()
     P, Q = b._prims["leg"].numpy(), a._prims["leg"].numpy()
     assert np.allclose(P[0], Q[0]) and a.name == "mean_all_apart" and a.key() != b.key()
-    ang = np.degrees(np.arctan2(Q[2, 0] - Q[0, 0], Q[0, 1] - Q[2, 1]) - np.arctan2(P[2, 0] - P[0, 0], P[0, 1] - P[2, 1]))
+    ang = np.degrees(np.arctan2(Q[2, 0] - Q[0, 0], Q[0, 1] - Q[2, 1])
+                     - np.arctan2(P[2, 0] - P[0, 0], P[0, 1] - P[2, 1]))
     assert ang == pytest.approx(B.APART_LEG_SPREAD, abs=1e-3)  # the +x leg's ankle turned out by the spread
     ankle = np.array([[Q[2, 0], Q[2, 1] + 3.0, Q[2, 2]]])
     assert a.sdf_numpy(ankle)[0] < 0 < b.sdf_numpy(ankle)[0] + 1.0  # the new ankle is inside the apart body only
@@ -127,9 +128,11 @@ def test_legs_apart_matches_garmentcode_mean_all_apart():
 
     m = trimesh.load(p.parent / "mean_all_apart.obj", process=False, force="mesh")
     m.apply_scale(100.0)
-    best, err = body_fit.fit_leg_spread(m, angles=(B.APART_LEG_SPREAD - 1.0, B.APART_LEG_SPREAD, B.APART_LEG_SPREAD + 1.0), n=5000)
-    assert best == B.APART_LEG_SPREAD and err[best] < 1.0
-    assert body_fit.compare_to_mesh(B.Body(), m, n=5000)["sdf_mean_legs"] > 1.5 * err[best]  # straight legs fit it worse
+    spread = B.APART_LEG_SPREAD
+    best, err = body_fit.fit_leg_spread(m, angles=(spread - 1.0, spread, spread + 1.0), n=5000)
+    assert best == spread and err[best] < 1.0
+    # straight legs fit it worse
+    assert body_fit.compare_to_mesh(B.Body(), m, n=5000)["sdf_mean_legs"] > 1.5 * err[best]
 
 
 def test_closing_fills_slits_narrower_than_twice_the_radius():

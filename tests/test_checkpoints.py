@@ -9,7 +9,8 @@ from sewnb.learn import checkpoints
 
 
 def build(cfg):
-    return torch.nn.Sequential(torch.nn.Linear(cfg["d_in"], cfg["hidden"]), torch.nn.ReLU(), torch.nn.Linear(cfg["hidden"], 1))
+    return torch.nn.Sequential(torch.nn.Linear(cfg["d_in"], cfg["hidden"]), torch.nn.ReLU(),
+                               torch.nn.Linear(cfg["hidden"], 1))
 
 
 CFG = {"d_in": 3, "hidden": 8}

@@ -84,7 +84,8 @@ def hanging_square(h=2.0, size=40, angle=-90.0):
 def edge_strain(gm, x):
     """(E,) each mesh edge's length at ``x`` over its rest length."""
     e = gm.edges()
-    return np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1) / np.linalg.norm(gm.rest2d[e[:, 0]] - gm.rest2d[e[:, 1]], axis=1)
+    return (np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1)
+            / np.linalg.norm(gm.rest2d[e[:, 0]] - gm.rest2d[e[:, 1]], axis=1))
 
 
 def test_hanging_square_settles_and_keeps_its_size():
@@ -155,8 +156,8 @@ def test_stitched_pairs_that_close_after_the_closing_phase_are_welded():
     gm, grid = waist_skirt()
     gaps = {}
     for every in (0, 30):
-        cfg = config.DrapeConfig(resolution=3.0, max_frames=300, min_close_frames=1, close_speed=100.0, reweld_every=every,
-                            weld_all=False)
+        cfg = config.DrapeConfig(resolution=3.0, max_frames=300, min_close_frames=1, close_speed=100.0,
+                                 reweld_every=every, weld_all=False)
         r = cloth.ClothSolver(gm, grid, cfg).run()
         assert r.static
         gaps[every] = np.linalg.norm(cloth.ClothSolver(gm, grid, cfg).A @ r.x, axis=1)
@@ -260,7 +261,8 @@ def test_body_regions_name_where_the_cloth_crosses_the_body():
             {"failures": [], "body_edges_armpit": 12},  # crossings under the threshold: not a failure
             {"failures": ["seams_open"]}]
     s = dsr.summarize(rows)
-    assert (s["penetration_armpit"], s["penetration_legs"], s["penetration_arm"], s["fail_body_penetration"]) == (1, 1, 0, 2)
+    assert (s["penetration_armpit"], s["penetration_legs"], s["penetration_arm"],
+            s["fail_body_penetration"]) == (1, 1, 0, 2)
 
 
 def test_a_garment_that_fell_off_the_body_fails_as_slid_off():
@@ -551,7 +553,8 @@ def test_vertices_starting_deep_inside_pass_through_while_the_seams_close():
 
 
 def test_sleeves_and_cuffs_get_the_thin_contact_offset():
-    panels = {n: rect(n, 10, 10, T=(0, 100 + 12 * i, 0)) for i, n in enumerate(["left_sleeve_f", "right_cuff", "pant_l_cuff_f", "front"])}
+    names = ["left_sleeve_f", "right_cuff", "pant_l_cuff_f", "front"]
+    panels = {n: rect(n, 10, 10, T=(0, 100 + 12 * i, 0)) for i, n in enumerate(names)}
     gm = pm.garment_mesh(Pattern("p", panels, []), 2.0)
     cfg = config.DrapeConfig(thickness=1.5, sleeve_thickness=0.5)
     eps = P.contact_offsets(gm, cfg)
@@ -621,7 +624,8 @@ def test_edge_contact_forces_make_the_solve_itself_clear_a_thin_limb():
     solve's own result clear of the rod, so the post-projection (:meth:`edge_contact`) has
     nothing left to do; at the start 20 edges cross it."""
     sheet, rod, gm = _sheet_through_rod()
-    S = cloth.ClothSolver(gm, rod, config.DrapeConfig(edge_contact=0.05, thickness=0.1, sleeve_thickness=0.1, body_closing=0.0))
+    S = cloth.ClothSolver(gm, rod, config.DrapeConfig(edge_contact=0.05, thickness=0.1, sleeve_thickness=0.1,
+                                                      body_closing=0.0))
     y = gm.x0 + np.array([0.0, 0.05, 0.0])
     mh = (S.mass / S.h**2)[:, None]
     fe, r = np.zeros(len(S.edges())), np.zeros_like(y)
@@ -681,9 +685,10 @@ def test_contact_forces_carry_a_strip_over_a_bar_by_the_capstan_law():
     alone the cloth falls away from the vertices on the bar (strained several times). Bending
     is softened (1e3, a bending length of 3.7 cm under gravity) so that the ends hang straight
     down, as the capstan law assumes (with 3e5, 25 cm, a strip this short stood out like card).
-    Two steps per frame (``substeps=2``), over three meshings (1.9, 2, 2.1 cm): with the default one 1/30 s step the cloth falls 1.1 cm
-    per step before the forces catch it, and the strip crept round this 3 cm bar and tore in 4
-    of 6 meshings tried (the default stays 1: on garments 2 steps did worse, DrapeConfig)."""
+    Two steps per frame (``substeps=2``), over three meshings (1.9, 2, 2.1 cm): with the default
+    one 1/30 s step the cloth falls 1.1 cm per step before the forces catch it, and the strip
+    crept round this 3 cm bar and tore in 4 of 6 meshings tried (the default stays 1: on
+    garments 2 steps did worse, DrapeConfig)."""
     out = {}
     for mu, h in ((0.9, 1.9), (0.9, 2.0), (0.9, 2.1), (0.2, 2.0)):
         gm, grid = strip_over_bar(30.0, 12.0, h=h)

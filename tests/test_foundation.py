@@ -25,7 +25,8 @@ def test_setup_seeds_everything_and_reports(monkeypatch, capsys):
     assert "seed=3" in out and "torch" in out and f"mode={env.mode}" in out
 
 
-@pytest.mark.parametrize("ci,mode,expected", [("1", "", "quick"), ("", "", "full"), ("1", "full", "full"), ("", "quick", "quick")])
+@pytest.mark.parametrize("ci,mode,expected",
+                         [("1", "", "quick"), ("", "", "full"), ("1", "full", "full"), ("", "quick", "quick")])
 def test_run_mode(monkeypatch, ci, mode, expected):
     monkeypatch.setenv("CI", ci)
     monkeypatch.setenv("SEWNB_MODE", mode)

@@ -31,7 +31,7 @@ def garments():
 
 def test_200_garments_valid_and_seams_match(garments):
     counts = {"invalid": 0, "ratio": 0, "orientation": 0, "loop": 0}
-    for p, d, _ in garments:
+    for p, _d, _ in garments:
         for k, v in garment_problems(p).items():
             counts[k] += bool(v)
     assert counts == {"invalid": 0, "ratio": 0, "orientation": 0, "loop": 0}

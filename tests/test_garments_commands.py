@@ -18,7 +18,7 @@ def _files(root):
 def test_generate_deterministic_resumable(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     ca = generate(a, 12, seed=3, workers=1, progress=False)
-    cb = generate(b, 12, seed=3, workers=2, progress=False)
+    generate(b, 12, seed=3, workers=2, progress=False)
     assert ca["written"] == 12 and ca["invalid"] == 0
     assert _files(a) == _files(b)  # the same bytes whatever the worker count
     again = generate(a, 14, seed=3, workers=1, progress=False)

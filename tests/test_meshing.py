@@ -5,6 +5,7 @@ import torch
 from shapely.geometry import Polygon
 
 from sewnb.core import config
+from sewnb.core.errors import PatternError
 from sewnb.implicit import differentiable as DV
 from sewnb.implicit import endpoints as EP
 from sewnb.implicit import field_eval as FE
@@ -85,7 +86,7 @@ def test_empty_field_gives_empty_mesh():
     far = np.array([[5.0, 5.0], [6.0, 5.0], [6.0, 6.0]])
     m = M.extract_meshes(F.ExactField([(far, far)]), 1, resolution=16)[0]
     assert m.info["empty"] and m.n_edges == 0
-    with pytest.raises(Exception):
+    with pytest.raises(PatternError):
         M.mesh_to_panel(m, F.PanelFrame(np.zeros(2), 1.0), "x")
 
 

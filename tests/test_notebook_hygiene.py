@@ -51,7 +51,8 @@ def test_stripped_and_python3_kernel(path):
 @pytest.mark.parametrize("path", FILES, ids=[f.name for f in FILES])
 def test_first_cell_is_setup_and_no_relative_data_paths(path):
     cells = code_cells(load(path))
-    assert cells and "sewnb.setup(" in "".join(cells[0]["source"]), f"{path.name}: first code cell must call sewnb.setup"
+    assert cells and "sewnb.setup(" in "".join(cells[0]["source"]), (
+        f"{path.name}: first code cell must call sewnb.setup")
     for i, c in enumerate(cells):
         src = "".join(c["source"])
         assert "../" not in src, f"{path.name}: cell {i} uses a ../ path (ask sewnb for paths)"
@@ -68,4 +69,5 @@ def test_every_import_resolves(path):
             elif isinstance(node, ast.ImportFrom) and node.level == 0:
                 mods = [node.module]
             for m in mods:
-                assert importlib.util.find_spec(m) is not None, f"{path.name}: cell {i} imports {m}, which is not installed"
+                assert importlib.util.find_spec(m) is not None, (
+                    f"{path.name}: cell {i} imports {m}, which is not installed")

@@ -42,8 +42,9 @@ def test_every_import_of_the_package_is_declared():
     py = tomllib.loads((REPO_DIR / "pyproject.toml").read_text())
     reqs = py["project"]["dependencies"] + sum(py["project"]["optional-dependencies"].values(), [])
     declared = {re.split(r"[<>=!~; \[]", r)[0].lower().replace("-", "_") for r in reqs}
-    alias = {"sklearn": "scikit_learn", "mpl_toolkits": "matplotlib", "yaml": "pyyaml", "mapbox_earcut": "mapbox_earcut", "nbformat": "nbconvert",
-             "nbclient": "nbclient", "IPython": "ipykernel", "ipywidgets": "ipywidgets", "embreex": "embreex"}
+    alias = {"sklearn": "scikit_learn", "mpl_toolkits": "matplotlib", "yaml": "pyyaml",
+             "mapbox_earcut": "mapbox_earcut", "nbformat": "nbconvert", "nbclient": "nbclient",
+             "IPython": "ipykernel", "ipywidgets": "ipywidgets", "embreex": "embreex"}
     missing = set()
     for f in (REPO_DIR / "sewnb").rglob("*.py"):
         for node in ast.walk(ast.parse(f.read_text())):

@@ -51,7 +51,8 @@ def test_wrap_closes_side_seams_and_keeps_lengths(grid):
     ratio = np.linalg.norm(w.x0[e[:, 0]] - w.x0[e[:, 1]], axis=1) / np.linalg.norm(
         gm.x0[e[:, 0]] - gm.x0[e[:, 1]], axis=1)
     assert np.median(ratio) == pytest.approx(1.0, abs=0.01)  # arc length kept ...
-    assert np.percentile(ratio, 1) > 0.85 and np.percentile(ratio, 99) < 1.25  # ... up to the radius steps between 2 cm height bins
+    # ... up to the radius steps between 2 cm height bins
+    assert np.percentile(ratio, 1) > 0.85 and np.percentile(ratio, 99) < 1.25
     # girth 140 cm (looser than the hips) -> radius 140 / 2 pi around the torso axis, outside the body
     r = np.hypot(w.x0[:, 0], w.x0[:, 2] - P.BodySections(grid).at("zc", w.x0[:, 1]))
     assert np.median(r) == pytest.approx(140 / (2 * np.pi), rel=0.08)
@@ -77,7 +78,8 @@ def test_many_panel_skirt_laid_out_all_around_closes(grid):
     for i in range(n):  # each panel still faces its own direction
         c = wr.x0[gm.panel_of_vertex == i].mean(0)
         a = 2 * np.pi * i / n
-        assert np.dot([c[0], c[2] - P.BodySections(grid).at("zc", c[1:2])[0]], [np.sin(a), np.cos(a)]) > 0.9 * np.hypot(c[0], c[2])
+        facing = np.dot([c[0], c[2] - P.BodySections(grid).at("zc", c[1:2])[0]], [np.sin(a), np.cos(a)])
+        assert facing > 0.9 * np.hypot(c[0], c[2])
 
 
 def test_ellipse_wrap_follows_the_body_section(grid):

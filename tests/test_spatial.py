@@ -17,7 +17,8 @@ SCRIPT = textwrap.dedent("""
 
 
 def run(build):
-    return subprocess.run([sys.executable, "-c", SCRIPT.format(build=build)], capture_output=True, text=True, timeout=120)
+    return subprocess.run([sys.executable, "-c", SCRIPT.format(build=build)], capture_output=True, text=True,
+                          timeout=120)
 
 
 def test_kdtree_builds_and_queries_under_flush_to_zero():

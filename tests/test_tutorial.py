@@ -7,7 +7,9 @@ from tools.nbtools import code, write_notebook
 
 def test_tutorial_runs_collects_keys_and_reports_failures(tmp_path):
     good, bad = tmp_path / "00_good.ipynb", tmp_path / "01_bad.ipynb"
-    write_notebook(good, [code("import sewnb, os\nsewnb.key('answer', 42.0)\nsewnb.key('mode', os.environ['SEWNB_MODE'])")])
+    write_notebook(good, [code("import sewnb, os\n"
+                               "sewnb.key('answer', 42.0)\n"
+                               "sewnb.key('mode', os.environ['SEWNB_MODE'])")])
     write_notebook(bad, [code("assert 1 + 1 == 3, 'arithmetic'")])
     out = tmp_path / "out"
     rc = main(["tutorial", str(good), str(bad), "--out", str(out), "--json", str(tmp_path / "s.json")])

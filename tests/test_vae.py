@@ -185,7 +185,7 @@ def test_presets_and_checkpoint_roundtrip(tmp_path):
     tut, paper = vae_train.preset_config("tutorial"), vae_train.preset_config("paper")
     assert paper["model"]["dec_hidden"] > tut["model"]["dec_hidden"] and paper["train"]["steps"] > tut["train"]["steps"]
     assert vae_train.preset_config("tutorial", steps=7)["train"]["steps"] == 7
-    with pytest.raises(Exception):
+    with pytest.raises(sewnb.ConfigError):
         vae_train.preset_config("huge")
     cfg = tiny_config()
     model = build_vae(cfg)
@@ -202,7 +202,8 @@ def _write_dataset(root, n=12):
         a = rect_panel("left_ftorso", *rng.uniform(20, 50, 2))
         b = rect_panel("right_ftorso", *rng.uniform(20, 50, 2), bulge=0.1)
         b.translation = np.array([-20.0, 100.0, 30.0])
-        pat = Pattern(f"g{i:02d}", {"left_ftorso": a, "right_ftorso": b}, [Stitch(("left_ftorso", 0), ("right_ftorso", 2))])
+        pat = Pattern(f"g{i:02d}", {"left_ftorso": a, "right_ftorso": b},
+                      [Stitch(("left_ftorso", 0), ("right_ftorso", 2))])
         save_pattern(pat, root / f"g{i:02d}" / f"g{i:02d}_specification.json")
 
 
@@ -288,7 +289,8 @@ def test_decoder_ceiling_finds_a_better_latent_than_a_broken_encoder():
 def test_shipped_checkpoint_has_a_small_eikonal_residual():
     """The trained decoder's d_c is a distance field near the boundary: |grad d_c| ~ 1."""
     if not checkpoints.exists("vae_tutorial"):
-        pytest.skip("data_samples/checkpoints/vae_tutorial is not there yet (python -m sewnb train vae --preset tutorial)")
+        pytest.skip("data_samples/checkpoints/vae_tutorial is not there yet "
+                    "(python -m sewnb train vae --preset tutorial)")
     model, info = vae_eval.load_vae("vae_tutorial")
     ds = vae_eval.panel_dataset(items(4), info.config)
     z = vae_eval.encode(model, ds)

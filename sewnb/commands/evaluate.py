@@ -85,9 +85,41 @@ def _update_metrics(args, model, info, summary, split) -> None:
     print(f"updated the test block of {args.checkpoint}/metrics.json")
 
 
-MODELS = {"vae": (_add_vae, evaluate_vae_command)}
+def _add_flow(p):
+    p.add_argument("--data", required=True,
+                   help="GCD-layout folder with a split file (its test garments are the reference)")
+    p.add_argument("--checkpoint", default="flow_tutorial")
+    p.add_argument("--n", type=int, default=200, help="samples (and reference test garments)")
+    p.add_argument("--seed", type=int, default=0)
+    add_json_option(p)
+
+
+def evaluate_flow_command(args) -> int:
+    import os
+
+    from ..core import config
+    from ..core.report import emit
+    from ..flow.evaluate import evaluate_flow
+    from ..flow.generate import load_flow
+
+    config.setup(args.seed)
+    bundle = load_flow(args.checkpoint)
+    res = evaluate_flow(bundle, args.data, args.n, args.seed)
+    rows = [{k: v for k, v in r.items() if k != "families"} for r in res["rows"]]
+    extra = {k: v for k, v in res.items() if k != "rows"}
+    extra.update(checkpoint=args.checkpoint, data=str(args.data), load=os.getloadavg()[0],
+                 families={r["source"]: r.get("families") for r in res["rows"]})
+    emit(rows, f"flow {args.checkpoint}: {args.n} samples vs the test garments of {args.data}", args.json,
+         key="source", extra=extra)
+    print(f"validity / round-trip ceiling = {res['validity_vs_ceiling']:.3f}; novelty threshold "
+          f"{res['novelty_threshold']:.3f}; sample + decode 16 garments: {res['seconds_16']:.1f} s "
+          f"(load {os.getloadavg()[0]:.2f}); families drawn: {extra['families']['flow']}")
+    return 0
+
+
+MODELS = {"vae": (_add_vae, evaluate_vae_command), "flow": (_add_flow, evaluate_flow_command)}
 
 
 def register(sub):
-    p = sub.add_parser("evaluate", help="evaluate a stored model (vae) on a GCD-layout folder")
+    p = sub.add_parser("evaluate", help="evaluate a stored model (vae, flow) on a GCD-layout folder")
     add_model_subcommands(p, MODELS, "evaluate")

@@ -79,9 +79,45 @@ def train_vae_command(args) -> int:
     return 0
 
 
-MODELS = {"vae": (_add_vae, train_vae_command)}
+def _add_flow(p):
+    p.add_argument("--preset", default="tutorial", help="tutorial (CPU, about 15 min) | paper (GPU scale)")
+    p.add_argument("--tokens", required=True, help="token cache (python -m sewnb encode --data DIR --out CACHE)")
+    p.add_argument("--steps", type=int, default=None, help="override the preset's number of steps")
+    p.add_argument("--out", default=None, help="checkpoint name (default flow_<preset>)")
+    p.add_argument("--no-resume", action="store_true", help="ignore a resume state from an earlier, killed run")
+
+
+def train_flow_command(args) -> int:
+    import shutil
+    import time
+
+    from ..core import config
+    from ..flow import train as flow_train
+    from ..flow.data import load_token_cache
+    from ..learn import checkpoints
+
+    env = config.setup(0)
+    cfg = flow_train.preset_config(args.preset, args.steps)
+    name = args.out or f"flow_{args.preset}"
+    cache = load_token_cache(args.tokens)
+    print(f"train flow/{args.preset}: {len(cache.select('train'))} train garments, at most {cache.max_panels} "
+          f"panels each -> checkpoint {name!r}")
+    run_dir = config.cache_dir() / "runs" / name
+    if args.no_resume and run_dir.exists():
+        shutil.rmtree(run_dir)
+    t0 = time.time()
+    _, ema, cfg, metrics = flow_train.train_flow(cfg, cache, run_dir=run_dir)
+    metrics.update(command=command_line(), tokens=str(args.tokens), data=cache.manifest["data"],
+                   data_sha256=cache.manifest["data_sha256"], threads=env.threads, versions=env.versions,
+                   device="cpu", weights="ema", total_wall_s=round(time.time() - t0, 1))
+    path = checkpoints.save(name, ema, cfg, metrics)
+    print(f"saved {path} (train {metrics['train_wall_s']} s; the stored weights are the EMA's)")
+    return 0
+
+
+MODELS = {"vae": (_add_vae, train_vae_command), "flow": (_add_flow, train_flow_command)}
 
 
 def register(sub):
-    p = sub.add_parser("train", help="train a model (vae) with a documented preset; writes a checkpoint")
+    p = sub.add_parser("train", help="train a model (vae, flow) with a documented preset; writes a checkpoint")
     add_model_subcommands(p, MODELS, "train")

@@ -46,7 +46,7 @@ def _upper(design, body, at_waist: bool) -> tuple[Garment, dict]:
 def _join(g: Garment, upper: dict, lower: dict) -> None:
     """Sew interface edges pairwise (same order −X → +X, same lengths)."""
     for side in ("front", "back"):
-        for (a, ka, la), (b, kb, lb) in zip(upper[side], lower[side], strict=True):
+        for (a, ka, _la), (b, kb, _lb) in zip(upper[side], lower[side], strict=True):
             g.sew(a, ka, b, kb)
 
 

@@ -29,7 +29,8 @@ def leg_half(name, design, body, lengths, y_top, back: bool, xi_front=None) -> P
     ce_front, ce = 0.2 * hq, (0.35 if back else 0.2) * hq
     y_hip = y_top - body["hips_line"]
     y_cr = y_top - body["hips_line"] - body["crotch_hip_diff"]
-    y_hem = max(y_top - max(d["length"] * (y_top - 2.0), (y_top - y_cr) + 6.0), 2.0 + (d["cuff_length"] if d["cuff"] else 0))
+    y_hem = max(y_top - max(d["length"] * (y_top - 2.0), (y_top - y_cr) + 6.0),
+                2.0 + (d["cuff_length"] if d["cuff"] else 0))
     xw = sum(lengths)
     hq = max(hq, xw + 1.0)
     cx = (hq - ce_front) / 2

@@ -214,7 +214,8 @@ def build_gores(design, body, lengths, y_top) -> tuple[Garment, dict]:
         g.sew(f"skirt_panel_{k}", "right", f"skirt_panel_{(k + 1) % n}", "left")
     front = [k for k in np.argsort(np.sin(np.radians(angles)), kind="stable") if np.cos(np.radians(angles[k])) > 0]
     back = [k for k in np.argsort(np.sin(np.radians(angles)), kind="stable") if np.cos(np.radians(angles[k])) <= 0]
-    return g, {side: [(f"skirt_panel_{k}", "waist0", top) for k in ks] for side, ks in (("front", front), ("back", back))}
+    return g, {side: [(f"skirt_panel_{k}", "waist0", top) for k in ks]
+               for side, ks in (("front", front), ("back", back))}
 
 
 def build_tiered(design, body, lengths, y_top) -> tuple[Garment, dict]:

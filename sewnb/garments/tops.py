@@ -87,7 +87,8 @@ def torso_half(name: str, design: dict, f: dict, back: bool) -> Piece:
     a, s, n = f["armpit"], f["shoulder"], f["neck"]
     p.to(a, key="side")
     if t["strapless"]:
-        return p.to((0.0, a[1] + 3.0), "quadratic", ((0.5, -0.06),), key="top", label="strapless_top").close(key="center")
+        return p.to((0.0, a[1] + 3.0), "quadratic", ((0.5, -0.06),), key="top",
+                    label="strapless_top").close(key="center")
     depth = t["armhole_depth"] * (0.6 if back else 1.0)
     kind, params = _scoop(t["armhole"], depth, float(np.linalg.norm(s - a)))
     m, p0, p1 = split_curve(a, s, kind, params, 0.35)  # GarmentCode splits the armhole too

@@ -45,6 +45,33 @@ def encode(model, dataset, idx=None, batch_size: int = 64) -> torch.Tensor:
     return torch.cat(out) if out else torch.zeros(0, model.z_dim)
 
 
+def encode_panels(model, panels, config: dict, seed: int = 0, batch_size: int = 256):
+    """Posterior means ``(P, z_dim)`` and normalisation frames ``(P, 3)`` ``[cx, cy, scale]`` of a list
+    of :class:`sewnb.pattern.Panel`, from the encoder input the checkpoint was trained with (its
+    ``config``: boundary points per panel, per-edge share, outline densification, d_p column)."""
+    from ..models.vae import VAEConfig
+    from . import fields
+    from .train import OPTIONAL, encoder_input
+
+    s = config["sampling"]
+    per_edge = s.get("per_edge", OPTIONAL["sampling"]["per_edge"])
+    trunc = config["loss"]["udf_trunc"] if VAEConfig.from_dict(config["model"]).enc_udf else None
+    frames, inputs = [], []
+    for i, panel in enumerate(panels):
+        frame, poly, ends = fields.panel_outline(panel)
+        loop = fields.densify(poly, s.get("max_segment", 0.01))
+        inputs.append(encoder_input(loop, ends, s["n_boundary"], np.random.default_rng([seed, 0, i]), per_edge, trunc))
+        frames.append(frame.as_array())
+    z = []
+    model.eval()
+    with torch.no_grad():
+        for a in range(0, len(inputs), batch_size):
+            mu, _ = model.encode(torch.as_tensor(np.stack(inputs[a:a + batch_size]), dtype=torch.float32))
+            z.append(mu)
+    z = torch.cat(z).numpy() if z else np.zeros((0, model.z_dim), np.float32)
+    return z, np.asarray(frames, np.float64).reshape(-1, 3)
+
+
 def decode_meshes(model, z: torch.Tensor, mesh_kw: dict | None = None):
     """Meshes of latents ``z`` (B, D) and the wall time in seconds (fields + meshing + endpoints)."""
     from .meshing import extract_meshes
@@ -114,7 +141,8 @@ def reconstruct(model, dataset, batch_size: int = 16, mesh_kw: dict | None = Non
                 ms, sec, errors = _one_by_one(model, z, mesh_kw)
         for j, m, err in zip(idx, ms, errors):
             pat, name = dataset.names[j]
-            score = score_panel(m, dataset.frames[j], dataset.panels[j]) if m is not None else _failed(dataset.panels[j])
+            score = (score_panel(m, dataset.frames[j], dataset.panels[j]) if m is not None
+                     else _failed(dataset.panels[j]))
             rows.append(dict(pattern=pat, panel=name, family=M.panel_family(name), **score,
                              seconds=sec / len(idx), error=err))
             if keep_meshes:

@@ -107,6 +107,16 @@ def outline_sdf(points, loop, max_segment: float = 0.01) -> np.ndarray:
     return Outline(loop, max_segment).sdf(points)
 
 
+def encoder_input(loop, ends, n: int, rng, per_edge: float = 0.0, udf_trunc: float | None = None) -> np.ndarray:
+    """The encoder's input for one panel: n boundary points (n, 2) of the normalised outline ``loop``
+    (:func:`sewnb.implicit.fields.boundary_points`), with the truncated d_p as a third column when
+    ``udf_trunc`` is given (models whose ``enc_udf`` is on)."""
+    pts = fields.boundary_points(loop, n, rng, ends, per_edge)
+    if udf_trunc is not None:
+        pts = np.column_stack([pts, fields.udf(pts, ends, udf_trunc)])
+    return pts
+
+
 # ----------------------------------------------------------------------------- dataset
 class PanelFieldDataset(torch.utils.data.Dataset):
     """Panels -> fresh (boundary, query, d_c, d_p) samples each epoch (normalized per panel).
@@ -156,13 +166,9 @@ class PanelFieldDataset(torch.utils.data.Dataset):
         return len(self.outlines)
 
     def encoder_points(self, i: int, n: int, rng) -> np.ndarray:
-        """The encoder's input for panel ``i``: n boundary points (n, 2), with d_p as a third column
-        if ``encoder_udf``."""
-        o, ends = self.outlines[i], self.endpoints[i]
-        pts = fields.boundary_points(o.loop, n, rng, ends, self.per_edge)
-        if self.encoder_udf:
-            pts = np.column_stack([pts, fields.udf(pts, ends, self.udf_trunc)])
-        return pts
+        """The encoder's input for panel ``i`` (:func:`encoder_input`)."""
+        return encoder_input(self.outlines[i].loop, self.endpoints[i], n, rng, self.per_edge,
+                             self.udf_trunc if self.encoder_udf else None)
 
     def set_epoch(self, epoch: int) -> None:
         self.epoch = int(epoch)
@@ -283,7 +289,8 @@ def train_vae(config: dict, train_items, val_items=None, run_dir=None, progress:
     decoder.freq_alpha = None
     last_logs = hist["logs"][-1] if hist["logs"] else {}
     metrics = {
-        "train_wall_s": round(hist["wall_s"], 1), "steps": tcfg.steps, "final_loss": hist["loss"][-1] if hist["loss"] else None,
+        "train_wall_s": round(hist["wall_s"], 1), "steps": tcfg.steps,
+        "final_loss": hist["loss"][-1] if hist["loss"] else None,
         **{f"final_{k}": v for k, v in last_logs.items()},
         "val": hist["val"], "n_train_panels": len(train_set), "n_val_panels": len(val_set) if val_set else 0,
         "machine": f"{platform.node()} {platform.machine()} {platform.processor() or ''}".strip(),

@@ -143,7 +143,8 @@ class FiLMDecoder(nn.Module):
         out = []
         for i, lin in enumerate(self.layers):
             s = 1.0 + mod[:, i, 0]                                   # (B, 1, H)
-            out.append((lin.bias * s + mod[:, i, 1], (lin.weight.t().unsqueeze(0) * s).contiguous()))  # a strided copy halves GEMM speed
+            # .contiguous(): a strided copy halves GEMM speed
+            out.append((lin.bias * s + mod[:, i, 1], (lin.weight.t().unsqueeze(0) * s).contiguous()))
         return out
 
     def forward_folded(self, x: torch.Tensor, folded: list, rows: torch.Tensor | None = None) -> torch.Tensor:

@@ -47,7 +47,8 @@ def compare_to_mesh(body: Body, mesh, n: int = 20_000) -> dict:
     m = {k: float(_t(v)) for k, v in body.measurements.items()}
     t = torso_mask(pts, m)
     legs = pts[:, 1] < float(key_levels(m)["hip"]) - 5.0
-    return {"sdf_mean_all": float(d.mean()), "sdf_mean_torso": float(d[t].mean()), "sdf_mean_legs": float(d[legs].mean()),
+    return {"sdf_mean_all": float(d.mean()), "sdf_mean_torso": float(d[t].mean()),
+            "sdf_mean_legs": float(d[legs].mean()),
             "sdf_p95_all": float(np.percentile(d, 95)), "sdf_p95_torso": float(np.percentile(d[t], 95))}
 
 

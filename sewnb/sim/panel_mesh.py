@@ -302,7 +302,8 @@ def assemble(pattern, panel_meshes: dict, resolution: float = 2.0) -> GarmentMes
             ca = ca[::-1]  # default: end of side 0 joins the start of side 1
         fa = _chain_fractions(panel_meshes[na].vertices, ca)
         fb = _chain_fractions(panel_meshes[nb].vertices, cb)
-        rows += [(i + offs[na], j + offs[nb], k + offs[nb], t) if src_a else (i + offs[nb], j + offs[na], k + offs[na], t)
+        rows += [(i + offs[na], j + offs[nb], k + offs[nb], t) if src_a
+                 else (i + offs[nb], j + offs[na], k + offs[na], t)
                  for (i, j, k, t), src_a in _tag_rows(_pair_chains(ca, fa, cb, fb), len(ca), len(cb))]
     seams = np.array([r[:3] for r in rows], np.int64).reshape(-1, 3)
     seam_t = np.array([r[3] for r in rows], float)

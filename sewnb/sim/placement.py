@@ -36,10 +36,19 @@ class WrapConfig:
     shoulders: bool = True     # fold bodice tops over the shoulders (prewrap.bend_shoulders)
     ellipse: bool = True       # torso panels go around an ellipse fitted to the body's section (else a circle)
     blend: float = 6.0         # cm: pants blend from the leg wrap to the torso wrap over +-blend around the crotch
-    centre_sleeves: bool = True  # centre each sleeve panel's width on the arm axis before wrapping (prewrap._centre_across)
-    armhole_fit: bool = True   # slide and turn each wrapped sleeve along/about its arm onto the bodice's armhole (prewrap.fit_along_axis)
-    armhole_bend: float = 24.0  # cm (> 0): bend each wrapped sleeve's armhole onto the bodice's, the displacement fading to none this far along the arm (prewrap._bend_onto_partners); 0: off. On 12 GCD garments whose sleeves started through the bodice, sleeve-bodice crossings at the start 1,491 / 1,338 / 618 / 206 / 52 at 0 / 8 / 16 / 24 / 36 cm, the 99th-percentile sleeve edge stretch 1.3-8x before, up to 5.5x at 36 (a scan over these lengths); DSR in DrapeConfig.armhole_bend
-    fill_tight: float = 0.0    # (> 1) where a group's girth is shorter than the wrap's perimeter (a cuff smaller than the arm), stretch it round the whole perimeter instead of leaving its seams open across the limb, by at most this factor (arms only; 0: off)
+    centre_sleeves: bool = True  # centre each sleeve panel's width on the arm axis before wrapping
+    #                              (prewrap._centre_across)
+    armhole_fit: bool = True   # slide and turn each wrapped sleeve along/about its arm onto the bodice's armhole
+    #                            (prewrap.fit_along_axis)
+    armhole_bend: float = 24.0  # cm (> 0): bend each wrapped sleeve's armhole onto the bodice's, the displacement
+    #                             fading to none this far along the arm (prewrap._bend_onto_partners); 0: off.
+    #                             On 12 GCD garments whose sleeves started through the bodice, sleeve-bodice
+    #                             crossings at the start 1,491 / 1,338 / 618 / 206 / 52 at 0 / 8 / 16 / 24 / 36 cm,
+    #                             the 99th-percentile sleeve edge stretch 1.3-8x before, up to 5.5x at 36
+    #                             (a scan over these lengths); DSR in DrapeConfig.armhole_bend
+    fill_tight: float = 0.0    # (> 1) where a group's girth is shorter than the wrap's perimeter (a cuff smaller
+    #                            than the arm), stretch it round the whole perimeter instead of leaving its seams
+    #                            open across the limb, by at most this factor (arms only; 0: off)
 
 
 # --------------------------------------------------------------------------- body sections

@@ -37,13 +37,16 @@ NOTEBOOKS = [
     NotebookEntry(1, "sewing_patterns", "Sewing patterns: panels, edges, stitches, GarmentCode, a generator", "Sec. 3"),
     NotebookEntry(2, "sdf_udf_samples", "Implicit fields: SDF and UDF samples of a panel", "Sec. 3.1, implicit fields"),
     NotebookEntry(3, "panel_vae", "The panel VAE: point-transformer encoder, MLP decoder", "Sec. 3.1, VAE loss"),
-    NotebookEntry(4, "meshing_and_edges", "Meshing, endpoints by DBSCAN, differentiable vertices", "Sec. 3.1, inference, Eq. 7"),
+    NotebookEntry(4, "meshing_and_edges", "Meshing, endpoints by DBSCAN, differentiable vertices",
+                  "Sec. 3.1, inference, Eq. 7"),
     NotebookEntry(5, "latent_flow", "Latent flow matching over panel tokens with a DiT", "Sec. 3.2, flow loss"),
-    NotebookEntry(6, "stitch_prediction", "Stitch prediction: edge descriptors and pair logits", "Sec. 3.3, pair logit + BCE"),
+    NotebookEntry(6, "stitch_prediction", "Stitch prediction: edge descriptors and pair logits",
+                  "Sec. 3.3, pair logit + BCE"),
     NotebookEntry(7, "draping", "Body, 3D assembly and a differentiable drape", "Sec. 4, DSR"),
     NotebookEntry(8, "image_estimation", "Sewing patterns from images", "Sec. 4.1"),
     NotebookEntry(9, "pattern_completion", "Pattern completion with guided sampling", "Sec. 4.3, recovery + guidance"),
-    NotebookEntry(10, "refitting", "Refitting a garment to a new body through the latent space", "Sec. 4.2, refit loss"),
+    NotebookEntry(10, "refitting", "Refitting a garment to a new body through the latent space",
+                  "Sec. 4.2, refit loss"),
 ]
 
 PIPELINE = [

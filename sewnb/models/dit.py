@@ -1,0 +1,210 @@
+"""The flow model of Sec. 3.2: a Diffusion Transformer (DiT; Peebles & Xie, 2023) over a set of panel tokens.
+
+A garment is a set of N token slots of ``token_dim`` channels (:mod:`sewnb.flow.tokens`). The DiT
+maps a noisy set ``x_t`` (B, N, D), the flow time ``t`` (B,) and an optional global condition
+``cond`` (B, cond_dim) to a velocity (B, N, D) (:mod:`sewnb.flow.path`).
+
+* **Tokens in, tokens out.** A linear layer lifts each token to ``width`` channels; ``depth``
+  transformer blocks mix the slots by self-attention; a final layer projects back to ``token_dim``.
+* **No positional encoding.** The slots of a garment have no order, so the model treats them as a
+  set: permuting the N input slots permutes the output the same way (permutation equivariance).
+* **The condition** ``c`` is the timestep embedding (sinusoidal features of ``1000 t``, then a
+  two-layer MLP), plus a linear embedding of ``cond`` when ``cond_dim > 0`` (e.g. an image
+  embedding for estimation, paper 4.1). ``cond=None`` leaves that term out.
+* **adaLN-Zero.** Every block normalises its input by a LayerNorm without affine parameters and
+  takes the shift, scale and gate of its attention and MLP branches from ``Linear(SiLU(c))``.
+  That linear layer starts at zero, so every gate is zero and every block starts as the identity;
+  the final projection starts at zero too, so the untrained model outputs exactly zero.
+* **Padding.** ``mask`` (B, N), True for a real slot, removes the padding slots from the
+  attention *keys*: a padding slot cannot change any real slot's output. Its own output is set to
+  zero (a padding slot does not move during sampling). A garment with no real slot attends over
+  all of its slots, so no row of the attention is empty (an empty softmax is NaN).
+
+The model is built from a plain dict (``DiTConfig.to_dict()``) so :mod:`sewnb.learn.checkpoints`
+can rebuild it from ``config.json`` (:func:`build_dit`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from ..core.errors import ConfigError
+
+
+@dataclass
+class DiTConfig:
+    token_dim: int
+    width: int = 256
+    depth: int = 6
+    heads: int = 4
+    mlp_ratio: float = 4.0
+    cond_dim: int = 0          # size of a global condition vector; 0: unconditional
+
+    def __post_init__(self):
+        for name in ("token_dim", "width", "depth", "heads"):
+            if int(getattr(self, name)) < 1:
+                raise ConfigError(f"DiT {name} must be at least 1, got {getattr(self, name)!r}")
+        if self.width % self.heads:
+            raise ConfigError(f"DiT width {self.width} is not divisible by heads {self.heads}")
+        if self.mlp_ratio <= 0:
+            raise ConfigError(f"DiT mlp_ratio must be positive, got {self.mlp_ratio!r}")
+        if self.cond_dim < 0:
+            raise ConfigError(f"DiT cond_dim must be >= 0, got {self.cond_dim!r}")
+
+    @classmethod
+    def from_dict(cls, d: dict) -> DiTConfig:
+        d = dict(d or {})
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - names)
+        if unknown:
+            raise ConfigError(f"unknown DiT config keys {unknown}")
+        if "token_dim" not in d:
+            raise ConfigError("DiT config needs token_dim")
+        return cls(**d)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def modulate(x: torch.Tensor, shift: torch.Tensor, scale: torch.Tensor) -> torch.Tensor:
+    """``x * (1 + scale) + shift`` with one (shift, scale) per garment: x (B, N, W), shift/scale (B, W)."""
+    return x * (1.0 + scale.unsqueeze(1)) + shift.unsqueeze(1)
+
+
+class TimestepEmbedder(nn.Module):
+    """t in [0, 1] -> (B, width): sinusoidal features of ``1000 t`` (as for DiT's integer diffusion
+    steps), then ``Linear -> SiLU -> Linear``."""
+
+    def __init__(self, width: int, freq_dim: int = 256, max_period: float = 10_000.0):
+        super().__init__()
+        self.freq_dim, self.max_period = freq_dim, max_period
+        self.mlp = nn.Sequential(nn.Linear(freq_dim, width), nn.SiLU(), nn.Linear(width, width))
+
+    def features(self, t: torch.Tensor) -> torch.Tensor:
+        """``[cos(1000 t w_k), sin(1000 t w_k)]`` with ``w_k = max_period^(-k / half)``, k < half."""
+        half = self.freq_dim // 2
+        k = torch.arange(half, dtype=torch.float32, device=t.device)
+        w = torch.exp(-math.log(self.max_period) * k / half)
+        args = 1000.0 * t.float().unsqueeze(-1) * w
+        return torch.cat([torch.cos(args), torch.sin(args)], dim=-1)
+
+    def forward(self, t: torch.Tensor) -> torch.Tensor:
+        return self.mlp(self.features(t).to(self.mlp[0].weight.dtype))
+
+
+class Attention(nn.Module):
+    """Multi-head self-attention over the slots; ``key_mask`` (B, N) bool removes keys (False)."""
+
+    def __init__(self, width: int, heads: int):
+        super().__init__()
+        self.heads = heads
+        self.qkv = nn.Linear(width, 3 * width)
+        self.proj = nn.Linear(width, width)
+
+    def forward(self, x: torch.Tensor, key_mask: torch.Tensor | None = None) -> torch.Tensor:
+        B, N, W = x.shape
+        q, k, v = self.qkv(x).view(B, N, 3, self.heads, W // self.heads).permute(2, 0, 3, 1, 4)  # 3 x (B,H,N,Dh)
+        attn_mask = None if key_mask is None else key_mask[:, None, None, :]  # (B,1,1,N): same keys for every query
+        out = F.scaled_dot_product_attention(q, k, v, attn_mask=attn_mask)
+        return self.proj(out.transpose(1, 2).reshape(B, N, W))
+
+
+class DiTBlock(nn.Module):
+    """Attention and MLP branches, each ``x + gate * f(modulate(LayerNorm(x), shift, scale))`` (adaLN-Zero)."""
+
+    def __init__(self, width: int, heads: int, mlp_ratio: float = 4.0):
+        super().__init__()
+        hidden = int(width * mlp_ratio)
+        self.norm1 = nn.LayerNorm(width, elementwise_affine=False, eps=1e-6)
+        self.attn = Attention(width, heads)
+        self.norm2 = nn.LayerNorm(width, elementwise_affine=False, eps=1e-6)
+        self.mlp = nn.Sequential(nn.Linear(width, hidden), nn.GELU(approximate="tanh"), nn.Linear(hidden, width))
+        self.adaLN_modulation = nn.Sequential(nn.SiLU(), nn.Linear(width, 6 * width))
+
+    def forward(self, x: torch.Tensor, c: torch.Tensor, key_mask: torch.Tensor | None = None) -> torch.Tensor:
+        shift_a, scale_a, gate_a, shift_m, scale_m, gate_m = self.adaLN_modulation(c).chunk(6, dim=-1)
+        x = x + gate_a.unsqueeze(1) * self.attn(modulate(self.norm1(x), shift_a, scale_a), key_mask)
+        return x + gate_m.unsqueeze(1) * self.mlp(modulate(self.norm2(x), shift_m, scale_m))
+
+
+class FinalLayer(nn.Module):
+    """``Linear(modulate(LayerNorm(x), shift, scale))`` to ``token_dim`` channels."""
+
+    def __init__(self, width: int, token_dim: int):
+        super().__init__()
+        self.norm = nn.LayerNorm(width, elementwise_affine=False, eps=1e-6)
+        self.linear = nn.Linear(width, token_dim)
+        self.adaLN_modulation = nn.Sequential(nn.SiLU(), nn.Linear(width, 2 * width))
+
+    def forward(self, x: torch.Tensor, c: torch.Tensor) -> torch.Tensor:
+        shift, scale = self.adaLN_modulation(c).chunk(2, dim=-1)
+        return self.linear(modulate(self.norm(x), shift, scale))
+
+
+class DiT(nn.Module):
+    """``DiT(cfg)(x (B,N,D), t (B,), mask=None, cond=None) -> velocity (B,N,D)``."""
+
+    def __init__(self, cfg: DiTConfig):
+        super().__init__()
+        self.cfg = cfg
+        W = cfg.width
+        self.x_embedder = nn.Linear(cfg.token_dim, W)
+        self.t_embedder = TimestepEmbedder(W)
+        self.cond_embedder = nn.Linear(cfg.cond_dim, W) if cfg.cond_dim > 0 else None
+        self.blocks = nn.ModuleList([DiTBlock(W, cfg.heads, cfg.mlp_ratio) for _ in range(cfg.depth)])
+        self.final_layer = FinalLayer(W, cfg.token_dim)
+        self.initialize_weights()
+
+    def initialize_weights(self) -> None:
+        """DiT's initialisation: Xavier-uniform linear layers with zero biases, N(0, 0.02) timestep
+        MLP, and zero for every adaLN modulation and the final projection (adaLN-Zero)."""
+        for m in self.modules():
+            if isinstance(m, nn.Linear):
+                nn.init.xavier_uniform_(m.weight)
+                nn.init.zeros_(m.bias)
+        for lin in (self.t_embedder.mlp[0], self.t_embedder.mlp[2]):
+            nn.init.normal_(lin.weight, std=0.02)
+        for layer in [b.adaLN_modulation[-1] for b in self.blocks] + [self.final_layer.adaLN_modulation[-1],
+                                                                      self.final_layer.linear]:
+            nn.init.zeros_(layer.weight)
+            nn.init.zeros_(layer.bias)
+
+    @property
+    def n_params(self) -> int:
+        return sum(p.numel() for p in self.parameters())
+
+    def forward(self, x: torch.Tensor, t: torch.Tensor, mask: torch.Tensor | None = None,
+                cond: torch.Tensor | None = None) -> torch.Tensor:
+        B, N, D = x.shape
+        if D != self.cfg.token_dim:
+            raise ConfigError(f"DiT expects tokens of {self.cfg.token_dim} channels, got {D}")
+        t = torch.as_tensor(t, dtype=x.dtype, device=x.device)
+        t = t.expand(B) if t.dim() == 0 else t.reshape(B)
+        c = self.t_embedder(t)
+        if cond is not None:
+            if self.cond_embedder is None:
+                raise ConfigError("a condition was given to a DiT built with cond_dim = 0")
+            c = c + self.cond_embedder(cond.reshape(B, self.cfg.cond_dim))
+        key_mask = None
+        if mask is not None:
+            mask = mask.to(torch.bool).reshape(B, N)
+            key_mask = mask | ~mask.any(dim=1, keepdim=True)  # a garment without real slots attends to all
+        h = self.x_embedder(x)
+        for block in self.blocks:
+            h = block(h, c, key_mask)
+        out = self.final_layer(h, c)
+        if mask is not None:
+            out = out.masked_fill(~mask.unsqueeze(-1), 0.0)
+        return out
+
+
+def build_dit(config: dict) -> DiT:
+    """``build`` for :func:`sewnb.learn.checkpoints.load`: the ``model`` section of a training config."""
+    return DiT(DiTConfig.from_dict(config.get("model", config)))
+
+
+__all__ = ["DiTConfig", "TimestepEmbedder", "Attention", "DiTBlock", "FinalLayer", "DiT", "build_dit", "modulate"]
