@@ -134,6 +134,10 @@ def test_metrics_edge_map():
     emap = {("A", 5): ("a", 0), ("B", 7): ("b", 2), ("A", 6): ("a", 1), ("C", 9): ("c", 3), ("B", 8): ("b", 1)}
     s = stitch_scores(pred, p, edge_map=emap)
     assert s["n_correct"] == 2 and s["precision"] == pytest.approx(2 / 3) and s["recall"] == pytest.approx(2 / 3)
+    # an edge split in two and sewn part by part: both parts are right, the true pair is hit once
+    split = [Stitch(("A", 5), ("B", 7)), Stitch(("A", 4), ("B", 7)), Stitch(("A", 6), ("C", 9))]
+    s = stitch_scores(split, p, edge_map={**emap, ("A", 4): ("a", 0)})
+    assert s["precision"] == 1.0 and s["recall"] == pytest.approx(2 / 3) and s["n_pred_correct"] == 3
 
 
 # ---------------------------------------------------------------- flattening

@@ -253,7 +253,7 @@ def test_train_evaluate_reconstruct_commands(tmp_path, monkeypatch):
 def test_rebuild_drops_stitches_that_would_share_a_decoded_edge():
     """A decoded panel that merged two stitched edges into one keeps neither stitch (and says so):
     the written spec must validate (an edge may be in one stitch only)."""
-    from sewnb.commands.reconstruct import rebuild
+    from sewnb.implicit.roundtrip import rebuild
     from sewnb.pattern.validate import validate_pattern
 
     a, b = rect_panel("a", 40, 30), rect_panel("b", 40, 30)

@@ -117,9 +117,46 @@ def evaluate_flow_command(args) -> int:
     return 0
 
 
-MODELS = {"vae": (_add_vae, evaluate_vae_command), "flow": (_add_flow, evaluate_flow_command)}
+def _add_stitch(p):
+    p.add_argument("--data", required=True, help="GCD-layout folder (its test split when it declares one)")
+    p.add_argument("--checkpoint", default="stitch_tutorial")
+    p.add_argument("--edges", default="true", help="true | roundtrip (the panels after the VAE round trip)")
+    p.add_argument("--roundtrip", default=None,
+                   help="'reconstruct' output of --data holding the round-trip panels (else decoded here)")
+    p.add_argument("--split", default="auto", help="auto | train | validation | test | all")
+    p.add_argument("--limit", type=int, default=None, help="at most this many garments")
+    p.add_argument("--no-heuristic", action="store_true", help="leave the geometric baseline out")
+    add_json_option(p)
+
+
+def evaluate_stitch_command(args) -> int:
+    import os
+
+    from ..core import config
+    from ..core.report import emit
+    from ..pattern.folders import find_split_file
+    from ..stitching.evaluate import evaluate_stitch, garments_to_score
+    from ..stitching.predict import load_stitch
+
+    config.setup(0)
+    model, pcfg, _ = load_stitch(args.checkpoint)
+    split = args.split
+    if split == "auto":
+        split = "test" if find_split_file(args.data) is not None else "all"
+    pairs = garments_to_score(args.data, args.edges, args.roundtrip, None if split == "all" else split, args.limit)
+    res = evaluate_stitch(pairs, model, pcfg, heuristic=not args.no_heuristic)
+    load = os.getloadavg()[0]
+    emit(res["rows"], f"stitches of {len(pairs)} garments of {args.data} ({split} split, {args.edges} edges; "
+         f"load {load:.2f})", args.json, key="method",
+         extra={"checkpoint": args.checkpoint, "data": str(args.data), "edges": args.edges, "split": split,
+                "load": load})
+    return 0
+
+
+MODELS = {"vae": (_add_vae, evaluate_vae_command), "flow": (_add_flow, evaluate_flow_command),
+          "stitch": (_add_stitch, evaluate_stitch_command)}
 
 
 def register(sub):
-    p = sub.add_parser("evaluate", help="evaluate a stored model (vae, flow) on a GCD-layout folder")
+    p = sub.add_parser("evaluate", help="evaluate a stored model (vae, flow, stitch) on a GCD-layout folder")
     add_model_subcommands(p, MODELS, "evaluate")

@@ -115,9 +115,52 @@ def train_flow_command(args) -> int:
     return 0
 
 
-MODELS = {"vae": (_add_vae, train_vae_command), "flow": (_add_flow, train_flow_command)}
+def _add_stitch(p):
+    p.add_argument("--preset", default="tutorial", help="tutorial (CPU, about 15 min) | paper (GPU scale)")
+    p.add_argument("--data", required=True, help="GCD-layout folder with a split file; its train split is used")
+    p.add_argument("--roundtrip", default=None,
+                   help="'reconstruct' output of the same folder: its decoded garments add round-trip edges")
+    p.add_argument("--steps", type=int, default=None, help="override the preset's number of steps")
+    p.add_argument("--limit", type=int, default=None, help="at most this many training garments")
+    p.add_argument("--out", default=None, help="checkpoint name (default stitch_<preset>)")
+    p.add_argument("--no-resume", action="store_true", help="ignore a resume state from an earlier, killed run")
+
+
+def train_stitch_command(args) -> int:
+    import shutil
+    import time
+
+    from ..core import config
+    from ..learn import checkpoints
+    from ..pattern.folders import fingerprint
+    from ..stitching import train as stitch_train
+    from ..stitching.data import load_edge_garments
+
+    env = config.setup(0)
+    cfg = stitch_train.preset_config(args.preset, args.steps)
+    name = args.out or f"stitch_{args.preset}"
+    t0 = time.time()
+    train = load_edge_garments(args.data, "train", args.roundtrip, limit=args.limit)
+    val = load_edge_garments(args.data, "validation", None, limit=64, progress=False)
+    n_rt = sum(g.name.endswith("@roundtrip") for g in train)
+    print(f"train stitch/{args.preset}: {len(train) - n_rt} true + {n_rt} round-trip garments, {len(val)} val "
+          f"-> checkpoint {name!r}")
+    run_dir = config.cache_dir() / "runs" / name
+    if args.no_resume and run_dir.exists():
+        shutil.rmtree(run_dir)
+    model, cfg, metrics = stitch_train.train_stitch(cfg, train, val, run_dir=run_dir)
+    metrics.update(command=command_line(), data=str(args.data), data_sha256=fingerprint(args.data),
+                   roundtrip=args.roundtrip, n_roundtrip_garments=n_rt, threads=env.threads,
+                   versions=env.versions, device="cpu", total_wall_s=round(time.time() - t0, 1))
+    path = checkpoints.save(name, model, cfg, metrics)
+    print(f"saved {path} (train {metrics['train_wall_s']} s)")
+    return 0
+
+
+MODELS = {"vae": (_add_vae, train_vae_command), "flow": (_add_flow, train_flow_command),
+          "stitch": (_add_stitch, train_stitch_command)}
 
 
 def register(sub):
-    p = sub.add_parser("train", help="train a model (vae, flow) with a documented preset; writes a checkpoint")
+    p = sub.add_parser("train", help="train a model (vae, flow, stitch) with a documented preset; writes a checkpoint")
     add_model_subcommands(p, MODELS, "train")

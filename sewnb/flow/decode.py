@@ -24,11 +24,8 @@ import numpy as np
 import torch
 
 from ..core.errors import SewnbError
+from ..implicit.roundtrip import DECODE_MESH
 from .tokens import TokenLayout, TokenStats, quaternion_to_euler_xyz, unpack
-
-# the mesher's settings for samples: a coarser grid than evaluation's (128) keeps decoding of a
-# garment within about half a second; edges are still fitted by curves
-DECODE_MESH = dict(resolution=96)
 
 
 def outward_ccw(frame, T, euler_deg) -> bool:

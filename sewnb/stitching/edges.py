@@ -78,3 +78,49 @@ def edge_set(pattern, n: int = 16) -> EdgeSet:
         return EdgeSet([], np.zeros((0, n, 3)), np.zeros(0), z, z, z, np.zeros((0, 3)))
     return EdgeSet(keys, np.concatenate(pts), np.concatenate(lengths), np.array(panel), np.array(edge),
                    np.array(n_edges), np.array(normals))
+
+
+def nearest_original(original, decoded, n: int = 16, dense: int = 64) -> tuple[np.ndarray, np.ndarray]:
+    """Where each decoded edge lies on the original panel: ``(owner, frac)``, both
+    ``(decoded.n_edges, n)``, the original edge nearest to each of ``n`` interior points of a
+    decoded edge (arc fractions ``(k + ½) / n``, so shared corners do not vote) and the arc fraction
+    along that original edge of its nearest of ``dense`` samples.
+
+    Both panels are in the same local cm coordinates (a decoded panel is mapped back by its
+    original's frame)."""
+    f = (np.arange(n) + 0.5) / n
+    q = decoded.points_at(np.repeat(np.arange(decoded.n_edges), n), np.tile(f, decoded.n_edges))
+    g = np.linspace(0.0, 1.0, dense)
+    ref = original.points_at(np.repeat(np.arange(original.n_edges), dense), np.tile(g, original.n_edges))
+    k = np.linalg.norm(q[:, None] - ref[None], axis=-1).argmin(1)
+    return (k // dense).reshape(decoded.n_edges, n), g[k % dense].reshape(decoded.n_edges, n)
+
+
+def edge_overlap(original, decoded, n: int = 16) -> np.ndarray:
+    """``(decoded.n_edges, original.n_edges)``: the share of each decoded edge lying on each
+    original edge of the same panel (:func:`nearest_original`; a row sums to 1).
+
+    Two decoded edges that cover one original edge both point to it (an over-split edge); a
+    decoded edge that spans two original edges splits its share between them (a lost corner).
+    """
+    if decoded.n_edges == 0 or original.n_edges == 0:
+        return np.zeros((decoded.n_edges, original.n_edges))
+    owner, _ = nearest_original(original, decoded, n)
+    return np.stack([np.bincount(o, minlength=original.n_edges) / n for o in owner])
+
+
+def map_edges(original, decoded, min_share: float = 0.0) -> dict:
+    """``{(panel, decoded edge): (panel, original edge)}`` for the panels the two patterns share
+    (by name): each decoded edge maps to the original edge most of it lies on
+    (:func:`edge_overlap`), if that share is above ``min_share``. This is the edge map of the
+    stitch metrics (:func:`sewnb.stitching.metrics.stitch_scores`) for decoded or split edges."""
+    out = {}
+    for name, p in decoded.panels.items():
+        if name not in original.panels:
+            continue
+        share = edge_overlap(original.panels[name], p)
+        for a in range(p.n_edges):
+            j = int(share[a].argmax()) if share.shape[1] else -1
+            if j >= 0 and share[a, j] > min_share:
+                out[(name, a)] = (name, j)
+    return out

@@ -7,8 +7,11 @@ geometric baseline on a real pattern), or by ``edge_map`` ``{pred (panel, edge):
 edge)}`` for decoded edges (panels matched, then edges matched within them); a predicted edge
 missing from ``edge_map`` maps to nothing, so its pairs are wrong.
 
-Per garment: ``precision = correct / predicted`` and ``recall = correct / true``, where a true
-pair is counted correct once however many predicted pairs map onto it. An empty denominator
+Per garment: ``precision`` is the share of predicted stitches whose mapped pair is a true pair, and
+``recall`` the share of true pairs that at least one predicted stitch maps onto. On the true edges
+the two counts are the same; on decoded edges several predicted stitches can map onto one true pair
+(an edge the decoder split in two, sewn part by part to its partner) and each of them is right, so
+each counts for precision while the true pair counts once for recall. An empty denominator
 gives 1 (nothing predicted means nothing wrongly predicted; no true stitches means none missed),
 and ``f1 = 2 P R / (P + R)`` (0 when both are 0). :func:`mean_stitch_scores` averages these over
 garments, the denominator being the number of garments. Orientation (``right_wrong``) does not
@@ -51,18 +54,31 @@ def stitch_pairs(stitches, edge_map: dict | None = None) -> dict:
 def stitch_scores(pred, true, edge_map: dict | None = None) -> dict:
     """Scores of one garment: ``pred`` and ``true`` are patterns or lists of
     :class:`~sewnb.pattern.Stitch`. Returns ``precision``, ``recall``, ``f1``, ``orientation`` and
-    the counts ``n_pred``, ``n_true``, ``n_correct``."""
+    the counts ``n_pred``, ``n_true``, ``n_correct`` (true pairs hit) and ``n_pred_correct``
+    (predicted stitches that map onto a true pair)."""
     n_pred = len(_stitches(pred))
     mapped = stitch_pairs(pred, edge_map)
     truth = stitch_pairs(true)
     correct = set(mapped) & set(truth)
     n_true, n_ok = len(truth), len(correct)
-    precision = n_ok / n_pred if n_pred else 1.0
+    n_right = sum(k in truth for k in _mapped_list(pred, edge_map))
+    precision = n_right / n_pred if n_pred else 1.0
     recall = n_ok / n_true if n_true else 1.0
     f1 = 2 * precision * recall / (precision + recall) if precision + recall > 0 else 0.0
     orient = sum(mapped[k] == truth[k] for k in correct) / n_ok if n_ok else float("nan")
     return {"precision": precision, "recall": recall, "f1": f1, "orientation": orient,
-            "n_pred": n_pred, "n_true": n_true, "n_correct": n_ok}
+            "n_pred": n_pred, "n_true": n_true, "n_correct": n_ok, "n_pred_correct": n_right}
+
+
+def _mapped_list(stitches, edge_map: dict | None) -> list:
+    """The mapped pair of every predicted stitch (None where a side is unmapped), in order."""
+    out = []
+    for st in _stitches(stitches):
+        a, b = _side(st.a), _side(st.b)
+        if edge_map is not None:
+            a, b = edge_map.get(a), edge_map.get(b)
+        out.append(frozenset((_side(a), _side(b))) if a is not None and b is not None else None)
+    return out
 
 
 def mean_stitch_scores(scores: list[dict]) -> dict:
