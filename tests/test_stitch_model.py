@@ -195,7 +195,11 @@ def test_train_and_evaluate_commands(tmp_path, monkeypatch, garments):
     info = checkpoints.read_info("st")
     assert info.metrics["n_train_garments"] == 4 and "class_balance" in info.metrics
     out = tmp_path / "ev.json"
-    assert main(["evaluate", "stitch", "--data", str(data), "--checkpoint", "st", "--json", str(out)]) == 0
+    written = tmp_path / "written"
+    assert main(["evaluate", "stitch", "--data", str(data), "--checkpoint", "st", "--json", str(out),
+                 "--write", str(written)]) == 0
+    assert {p.name for p in written.iterdir()} == {"true", "model", "heuristic"}
+    assert (written / "model" / "g5" / "g5_specification.json").is_file()
     ev = json.loads(out.read_text())
     assert ev["model/garments"] == 1 and ev["heuristic/garments"] == 1 and 0 <= ev["model/f1"] <= 1
     assert ev["model/stitch_valid"] == 1.0

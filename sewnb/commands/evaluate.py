@@ -126,6 +126,9 @@ def _add_stitch(p):
     p.add_argument("--split", default="auto", help="auto | train | validation | test | all")
     p.add_argument("--limit", type=int, default=None, help="at most this many garments")
     p.add_argument("--no-heuristic", action="store_true", help="leave the geometric baseline out")
+    p.add_argument("--write", default=None,
+                   help="write the predictions (and the true garments) as GCD-layout folders DIR/<method>/, "
+                        "to drape them with python -m sewnb drape")
     add_json_option(p)
 
 
@@ -144,7 +147,7 @@ def evaluate_stitch_command(args) -> int:
     if split == "auto":
         split = "test" if find_split_file(args.data) is not None else "all"
     pairs = garments_to_score(args.data, args.edges, args.roundtrip, None if split == "all" else split, args.limit)
-    res = evaluate_stitch(pairs, model, pcfg, heuristic=not args.no_heuristic)
+    res = evaluate_stitch(pairs, model, pcfg, heuristic=not args.no_heuristic, write_dir=args.write)
     load = os.getloadavg()[0]
     emit(res["rows"], f"stitches of {len(pairs)} garments of {args.data} ({split} split, {args.edges} edges; "
          f"load {load:.2f})", args.json, key="method",

@@ -132,16 +132,17 @@ def train_stitch_command(args) -> int:
 
     from ..core import config
     from ..learn import checkpoints
-    from ..pattern.folders import fingerprint
+    from ..pattern.folders import fingerprint, specs_by_id
     from ..stitching import train as stitch_train
     from ..stitching.data import load_edge_garments
+    from ..stitching.evaluate import garments_to_score, tune_thresholds
 
     env = config.setup(0)
     cfg = stitch_train.preset_config(args.preset, args.steps)
     name = args.out or f"stitch_{args.preset}"
     t0 = time.time()
     train = load_edge_garments(args.data, "train", args.roundtrip, limit=args.limit)
-    val = load_edge_garments(args.data, "validation", None, limit=64, progress=False)
+    val = load_edge_garments(args.data, "validation", args.roundtrip, limit=64, progress=False)
     n_rt = sum(g.name.endswith("@roundtrip") for g in train)
     print(f"train stitch/{args.preset}: {len(train) - n_rt} true + {n_rt} round-trip garments, {len(val)} val "
           f"-> checkpoint {name!r}")
@@ -149,6 +150,15 @@ def train_stitch_command(args) -> int:
     if args.no_resume and run_dir.exists():
         shutil.rmtree(run_dir)
     model, cfg, metrics = stitch_train.train_stitch(cfg, train, val, run_dir=run_dir)
+    pairs = garments_to_score(args.data, "true", split="validation", limit=64)
+    if args.roundtrip:
+        have = set(specs_by_id(args.roundtrip))
+        pairs += [p for p in garments_to_score(args.data, "roundtrip", args.roundtrip, split="validation", limit=64,
+                                               only=have)]
+    best, grid = tune_thresholds(model, pairs, cfg["data"]["n_points"])
+    cfg["predict"].update(best)
+    metrics["thresholds"] = {"chosen": best, "grid": grid, "n_val_garments": len(pairs)}
+    print(f"thresholds from {len(pairs)} validation garments: {best} (F1 {max(r['f1'] for r in grid):.3f})")
     metrics.update(command=command_line(), data=str(args.data), data_sha256=fingerprint(args.data),
                    roundtrip=args.roundtrip, n_roundtrip_garments=n_rt, threads=env.threads,
                    versions=env.versions, device="cpu", total_wall_s=round(time.time() - t0, 1))

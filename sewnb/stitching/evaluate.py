@@ -51,15 +51,17 @@ def summarize(rows: list[dict], seconds: list[float]) -> dict:
 
 
 def garments_to_score(data_dir, edges: str = "true", roundtrip_dir=None, split: str | None = None,
-                      limit: int | None = None, vae: str = "vae_tutorial", progress: bool = True):
-    """``[(truth, input pattern), ...]``: the ground-truth patterns and what the predictors see."""
+                      limit: int | None = None, vae: str = "vae_tutorial", progress: bool = True, only=None):
+    """``[(truth, input pattern), ...]``: the ground-truth patterns and what the predictors see
+    (the first ``limit`` garments of the split; of those whose id is in ``only``, when given)."""
     from ..core.errors import ConfigError
     from ..learn.data import GCDDataset
 
     if edges not in ("true", "roundtrip"):
         raise ConfigError(f"unknown --edges {edges!r} (true or roundtrip)")
     ds = GCDDataset(data_dir, split=split)
-    truths = [ds.load(sid) for sid in ds.ids[:limit]]
+    ids = [i for i in ds.ids if only is None or i in only]
+    truths = [ds.load(sid) for sid in ids[:limit]]
     if edges == "true":
         return [(t, t) for t in truths]
     if roundtrip_dir is not None:
@@ -81,10 +83,18 @@ def garments_to_score(data_dir, edges: str = "true", roundtrip_dir=None, split: 
     return [(t, Pattern(t.name, {n: d[n] for n in t.panel_order if n in d}, [])) for t, d in zip(truths, decoded)]
 
 
-def evaluate_stitch(pairs, model=None, predict_cfg=None, heuristic: bool = True, progress: bool = True) -> dict:
-    """``{"rows": [one summary per predictor], "per_garment": {...}}`` over ``(truth, input)`` pairs."""
+def evaluate_stitch(pairs, model=None, predict_cfg=None, heuristic: bool = True, progress: bool = True,
+                    write_dir=None) -> dict:
+    """``{"rows": [one summary per predictor], "per_garment": {...}}`` over ``(truth, input)`` pairs.
+
+    ``write_dir``: also write every prediction as a GCD-layout folder ``write_dir/<method>/`` and
+    the ground-truth garments as ``write_dir/true/``, so ``python -m sewnb drape`` can compare how
+    they drape (on true edges, the same panels sewn by each method)."""
+    from pathlib import Path
+
     from tqdm.auto import tqdm
 
+    from ..pattern import save_pattern
     from .heuristic import predict_stitches
     from .predict import predict
 
@@ -95,13 +105,44 @@ def evaluate_stitch(pairs, model=None, predict_cfg=None, heuristic: bool = True,
         methods["heuristic"] = lambda p: predict_stitches(p, flatten=True)
     per = {m: [] for m in methods}
     secs = {m: [] for m in methods}
+    def write(kind, pattern):
+        if write_dir is not None:
+            save_pattern(pattern, Path(write_dir) / kind / truth.name / f"{truth.name}_specification.json")
+
     for truth, inp in tqdm(pairs, desc="stitch", unit="garment", disable=not progress):
         bare = inp.copy()
         bare.stitches = []
+        write("true", truth)
         for m, fn in methods.items():
             t0 = time.perf_counter()
             pred = fn(bare)
             secs[m].append(time.perf_counter() - t0)
             per[m].append({"garment": truth.name, **score_prediction(pred, truth)})
+            write(m, pred)
     rows = [{"method": m, **summarize(per[m], secs[m])} for m in methods]
     return {"rows": rows, "per_garment": per}
+
+
+def tune_thresholds(model, pairs, n_points: int = 16, sew_grid=(0.3, 0.5, 0.7), pair_grid=(0.2, 0.3, 0.4, 0.5),
+                    progress: bool = False) -> tuple[dict, list[dict]]:
+    """The sew and pair thresholds with the best mean F1 over ``(truth, input)`` pairs (validation
+    garments: never the test split). The model runs once per garment; each grid point only
+    re-assembles the stitches. Returns ``(best {"sew_threshold", "pair_threshold"}, every grid row)``."""
+    from tqdm.auto import tqdm
+
+    from .predict import PredictConfig, stitch_probabilities, stitches_from_probabilities
+
+    probs = []
+    for truth, inp in tqdm(pairs, desc="thresholds", unit="garment", disable=not progress):
+        bare = inp.copy()
+        bare.stitches = []
+        probs.append((truth, bare, *stitch_probabilities(model, bare, n_points)))
+    rows = []
+    for s in sew_grid:
+        for p in pair_grid:
+            cfg = PredictConfig(n_points=n_points, sew_threshold=s, pair_threshold=p)
+            f1 = [score_prediction(stitches_from_probabilities(b, es, sew, P, cfg), t)["f1"]
+                  for t, b, es, sew, P in probs]
+            rows.append({"sew_threshold": s, "pair_threshold": p, "f1": float(np.mean(f1)) if f1 else float("nan")})
+    best = max(rows, key=lambda r: r["f1"])
+    return {"sew_threshold": best["sew_threshold"], "pair_threshold": best["pair_threshold"]}, rows

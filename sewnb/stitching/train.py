@@ -40,7 +40,7 @@ _TUTORIAL = {
     "model": dict(width=128, depth=4, heads=4, point_channels=32, point_blocks=1, k=6, pair_dim=64),
     "data": dict(n_points=16, jitter_cm=1.0),
     "loss": dict(pair_weight=1.0, pos_weight=1.0),
-    "train": dict(steps=2000, batch_size=16, lr=5e-4, weight_decay=0.01, lr_schedule="cosine", warmup=100,
+    "train": dict(steps=2000, batch_size=16, lr=1e-3, weight_decay=0.01, lr_schedule="cosine", warmup=100,
                   grad_clip=1.0, val_every=500, ckpt_every=250, log_every=25, seed=0),
     "predict": dict(sew_threshold=0.5, pair_threshold=0.5, length_tol=0.35),
 }
