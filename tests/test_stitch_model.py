@@ -100,6 +100,26 @@ def test_decoded_edge_split_in_two_is_sewn_half_by_half():
     assert map_edges(truth, dec)[("a", 2)] == ("a", 1) and map_edges(truth, dec)[("b", 4)] == ("b", 3)
 
 
+def _dist(x):
+    return torch.cdist(x, x, compute_mode="donot_use_mm_for_euclid_dist")
+
+
+def test_garment_motion_keeps_the_seams_together(garments):
+    from sewnb.stitching.data import model_inputs
+
+    g = edge_garment(garments[1])
+    still = model_inputs(g, 8)
+    moved = model_inputs(g, 8, np.random.default_rng(0), jitter_cm=0.0, scale_jitter=0.1, yaw_deg=8.0, shift_cm=5.0)
+    # the random interior samples differ; every edge's two ends are kept by both
+    a, b = still["points"][:, [0, -1]].reshape(-1, 3), moved["points"][:, [0, -1]].reshape(-1, 3)
+    s = float(moved["lengths"][0] / still["lengths"][0])
+    assert 0.9 <= s <= 1.1 and not torch.allclose(a, b)
+    # one rigid motion and one scale for the whole garment: every distance scales by s
+    assert torch.allclose(_dist(b), s * _dist(a), rtol=1e-4, atol=1e-3)
+    assert torch.allclose(moved["normals"].norm(dim=-1), torch.ones(len(g)), atol=1e-5)
+    assert torch.equal(moved["pair"], still["pair"]) and torch.equal(moved["sew"], still["sew"])
+
+
 # ---------------------------------------------------------------- inference
 def _probabilities(pattern, pairs, sew_edges=None):
     es = edge_set(pattern, 16)

@@ -89,6 +89,7 @@ def _add_flow(p):
     p.add_argument("--data", required=True,
                    help="GCD-layout folder with a split file (its test garments are the reference)")
     p.add_argument("--checkpoint", default="flow_tutorial")
+    p.add_argument("--stitch", default="stitch_tutorial", help="stitch checkpoint, or 'heuristic' (geometric baseline)")
     p.add_argument("--n", type=int, default=200, help="samples (and reference test garments)")
     p.add_argument("--seed", type=int, default=0)
     add_json_option(p)
@@ -103,7 +104,7 @@ def evaluate_flow_command(args) -> int:
     from ..flow.generate import load_flow
 
     config.setup(args.seed)
-    bundle = load_flow(args.checkpoint)
+    bundle = load_flow(args.checkpoint, stitch=args.stitch)
     res = evaluate_flow(bundle, args.data, args.n, args.seed)
     rows = [{k: v for k, v in r.items() if k != "families"} for r in res["rows"]]
     extra = {k: v for k, v in res.items() if k != "rows"}
@@ -152,7 +153,8 @@ def evaluate_stitch_command(args) -> int:
     emit(res["rows"], f"stitches of {len(pairs)} garments of {args.data} ({split} split, {args.edges} edges; "
          f"load {load:.2f})", args.json, key="method",
          extra={"checkpoint": args.checkpoint, "data": str(args.data), "edges": args.edges, "split": split,
-                "load": load})
+                "load": load, "per_garment": {m: [{k: r[k] for k in ("garment", "precision", "recall", "f1")}
+                                                 for r in rows] for m, rows in res["per_garment"].items()}})
     return 0
 
 

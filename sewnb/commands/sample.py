@@ -14,6 +14,7 @@ def register(sub) -> None:
     p.add_argument("--checkpoint", default="flow_tutorial")
     p.add_argument("--steps", type=int, default=None, help="ODE steps (default: the checkpoint's)")
     p.add_argument("--method", default=None, help="euler | midpoint (default: the checkpoint's)")
+    p.add_argument("--stitch", default="stitch_tutorial", help="stitch checkpoint, or 'heuristic' (geometric baseline)")
     add_json_option(p)
     p.set_defaults(func=run)
 
@@ -32,7 +33,7 @@ def run(args) -> int:
     from ..pattern import save_pattern
 
     config.setup(args.seed)
-    bundle = load_flow(args.checkpoint)
+    bundle = load_flow(args.checkpoint, stitch=args.stitch)
     t0 = time.perf_counter()
     samples = sample_patterns(bundle, args.n, args.seed, args.steps, args.method)
     seconds = time.perf_counter() - t0

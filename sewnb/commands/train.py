@@ -120,8 +120,11 @@ def _add_stitch(p):
     p.add_argument("--data", required=True, help="GCD-layout folder with a split file; its train split is used")
     p.add_argument("--roundtrip", default=None,
                    help="'reconstruct' output of the same folder: its decoded garments add round-trip edges")
+    p.add_argument("--extra", action="append", default=[], metavar="DIR",
+                   help="another GCD-layout folder whose train split adds true edges (repeatable), e.g. garments "
+                        "generated with --random-bodies")
     p.add_argument("--steps", type=int, default=None, help="override the preset's number of steps")
-    p.add_argument("--limit", type=int, default=None, help="at most this many training garments")
+    p.add_argument("--limit", type=int, default=None, help="at most this many training garments per folder")
     p.add_argument("--out", default=None, help="checkpoint name (default stitch_<preset>)")
     p.add_argument("--no-resume", action="store_true", help="ignore a resume state from an earlier, killed run")
 
@@ -142,9 +145,12 @@ def train_stitch_command(args) -> int:
     name = args.out or f"stitch_{args.preset}"
     t0 = time.time()
     train = load_edge_garments(args.data, "train", args.roundtrip, limit=args.limit)
+    for extra in args.extra:
+        train += load_edge_garments(extra, "train", None, limit=args.limit)
     val = load_edge_garments(args.data, "validation", args.roundtrip, limit=64, progress=False)
     n_rt = sum(g.name.endswith("@roundtrip") for g in train)
-    print(f"train stitch/{args.preset}: {len(train) - n_rt} true + {n_rt} round-trip garments, {len(val)} val "
+    print(f"train stitch/{args.preset}: {len(train) - n_rt} true + {n_rt} round-trip garments ({len(args.extra)} "
+          f"extra folder(s)), {len(val)} val "
           f"-> checkpoint {name!r}")
     run_dir = config.cache_dir() / "runs" / name
     if args.no_resume and run_dir.exists():
@@ -160,7 +166,8 @@ def train_stitch_command(args) -> int:
     metrics["thresholds"] = {"chosen": best, "grid": grid, "n_val_garments": len(pairs)}
     print(f"thresholds from {len(pairs)} validation garments: {best} (F1 {max(r['f1'] for r in grid):.3f})")
     metrics.update(command=command_line(), data=str(args.data), data_sha256=fingerprint(args.data),
-                   roundtrip=args.roundtrip, n_roundtrip_garments=n_rt, threads=env.threads,
+                   extra={str(d): fingerprint(d) for d in args.extra}, roundtrip=args.roundtrip,
+                   n_roundtrip_garments=n_rt, threads=env.threads,
                    versions=env.versions, device="cpu", total_wall_s=round(time.time() - t0, 1))
     path = checkpoints.save(name, model, cfg, metrics)
     print(f"saved {path} (train {metrics['train_wall_s']} s)")

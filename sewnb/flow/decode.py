@@ -15,8 +15,8 @@ Each real slot (``exist > threshold``) of a sample becomes one panel:
    counter-clockwise when the panel's normal ``R·ẑ`` points away from the body's vertical axis.
    On 6,142 panels of generated garments this rule gives the stored direction every time.
 
-Stitches come from :mod:`sewnb.stitching` (the geometric baseline until a learned model is
-shipped): edges that meet in 3D with matching lengths are sewn.
+Stitches come from :mod:`sewnb.stitching`: the ``stitch`` argument is a function that adds them
+(:func:`sewnb.stitching.predict.stitcher`: the learned stitch model, or the geometric baseline).
 """
 from __future__ import annotations
 
@@ -39,8 +39,11 @@ def outward_ccw(frame, T, euler_deg) -> bool:
 
 
 def decode_tokens(x1, vae, stats: TokenStats, layout: TokenLayout, threshold: float = 0.0,
-                  mesh_kw: dict | None = None, stitch: bool = True, names=None) -> list[dict]:
+                  mesh_kw: dict | None = None, stitch=True, names=None) -> list[dict]:
     """Patterns of standardised token sets ``x1`` (G, N, D).
+
+    ``stitch``: a function ``pattern -> pattern with stitches``, ``True`` for the geometric
+    baseline, ``False`` for none.
 
     Returns one dict per garment: ``pattern`` (a :class:`sewnb.pattern.Pattern`, or None when no
     panel could be built), ``n_slots`` (real slots), ``failed`` (panel errors, text), ``parts``
@@ -76,7 +79,7 @@ def decode_tokens(x1, vae, stats: TokenStats, layout: TokenLayout, threshold: fl
         gname = names[g] if names is not None else f"sample_{g:04d}"
         pattern = Pattern(gname, panels, []) if panels else None
         if pattern is not None and stitch:
-            pattern = add_stitches(pattern)
+            pattern = stitch(pattern) if callable(stitch) else add_stitches(pattern)
         out.append({"pattern": pattern, "n_slots": len(part["z"]), "failed": failed, "straightened": straightened,
                     "parts": part})
     return out

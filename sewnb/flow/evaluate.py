@@ -66,7 +66,7 @@ def evaluate_flow(bundle, data_dir, n: int = 200, seed: int = 0, n_train: int = 
 
     t0 = time.perf_counter()
     roundtrip = decode_tokens(tokens_of_patterns(reference, bundle), bundle.vae, bundle.stats, bundle.layout, thr,
-                              names=[p.name for p in reference])
+                              stitch=bundle.stitcher, names=[p.name for p in reference])
     t_rt = time.perf_counter() - t0
     own = [garment_distance(r, d["pattern"]) for r, d in zip(reference, roundtrip) if d["pattern"] is not None]
     threshold = float(np.median(own)) if own else 0.0
@@ -74,7 +74,8 @@ def evaluate_flow(bundle, data_dir, n: int = 200, seed: int = 0, n_train: int = 
     t0 = time.perf_counter()
     flow = sample_patterns(bundle, n, seed)
     t_flow = time.perf_counter() - t0
-    random = decode_tokens(random_tokens(bundle, n, seed).numpy(), bundle.vae, bundle.stats, bundle.layout, thr)
+    random = decode_tokens(random_tokens(bundle, n, seed).numpy(), bundle.vae, bundle.stats, bundle.layout, thr,
+                           stitch=bundle.stitcher)
 
     rows = []
     for name, decoded in (("flow", flow), ("round trip", roundtrip), ("random", random)):

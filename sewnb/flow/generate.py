@@ -27,15 +27,17 @@ class FlowBundle:
     stats: TokenStats
     layout: TokenLayout
     max_panels: int
+    stitcher: object = True  # pattern -> pattern with stitches (sewnb.stitching.predict.stitcher)
 
     @property
     def sampling(self) -> dict:
         return self.info.config["sampling"]
 
 
-def load_flow(name: str = "flow_tutorial", root=None) -> FlowBundle:
+def load_flow(name: str = "flow_tutorial", root=None, stitch: str = "stitch_tutorial") -> FlowBundle:
     """The flow checkpoint ``name`` and its VAE; the VAE's weights must be the ones the tokens were
-    encoded with (their sha256 is stored with the flow), else a :class:`CheckpointError`."""
+    encoded with (their sha256 is stored with the flow), else a :class:`CheckpointError`. Samples
+    are sewn by ``stitch``: a stitch checkpoint, or ``"heuristic"`` for the geometric baseline."""
     from ..implicit.evaluate import load_vae
     from ..learn import checkpoints
     from ..models.dit import build_dit
@@ -47,8 +49,10 @@ def load_flow(name: str = "flow_tutorial", root=None) -> FlowBundle:
         raise CheckpointError(f"flow checkpoint {name!r} was trained on tokens of other {tok['vae']!r} weights "
                               f"(sha256 {tok['vae_sha256'][:12]}…, now {vae_info.sha256.get('model.pt', '')[:12]}…); "
                               "re-encode the data and retrain the flow", file=info.path / "config.json")
+    from ..stitching.predict import stitcher
+
     return FlowBundle(model, info, vae, TokenStats.from_dict(tok["stats"]), TokenLayout(tok["z_dim"]),
-                      int(tok["max_panels"]))
+                      int(tok["max_panels"]), stitcher(stitch))
 
 
 def panel_counts(bundle: FlowBundle, n: int, seed: int = 0) -> np.ndarray:
@@ -101,7 +105,8 @@ def sample_patterns(bundle: FlowBundle, n: int, seed: int = 0, steps: int | None
     x1 = sample_tokens(bundle, n, seed, steps, method)
     names = [f"{prefix}_{seed}_{i:04d}" for i in range(int(n))]
     return decode_tokens(x1.numpy(), bundle.vae, bundle.stats, bundle.layout,
-                         bundle.sampling.get("threshold", 0.0), stitch=stitch, names=names)
+                         bundle.sampling.get("threshold", 0.0), stitch=bundle.stitcher if stitch else False,
+                         names=names)
 
 
 def tokens_of_patterns(patterns, bundle: FlowBundle) -> np.ndarray:

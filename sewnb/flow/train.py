@@ -53,15 +53,9 @@ PRESETS = {"tutorial": _TUTORIAL, "paper": _PAPER}
 
 def preset_config(name: str = "tutorial", steps: int | None = None) -> dict:
     """A deep copy of preset ``name`` (``steps`` overrides the training length)."""
-    if name not in PRESETS:
-        raise ConfigError(f"unknown flow preset {name!r}; choose one of {sorted(PRESETS)}")
-    cfg = copy.deepcopy(PRESETS[name])
-    cfg["preset"] = name
-    if steps is not None:
-        cfg["train"]["steps"] = int(steps)
-        for k in ("val_every", "ckpt_every"):
-            cfg["train"][k] = min(cfg["train"][k], max(1, int(steps)))
-    return cfg
+    from ..learn.presets import preset_config as pick
+
+    return pick(PRESETS, name, steps, "flow")
 
 
 class TokenSetDataset(torch.utils.data.Dataset):

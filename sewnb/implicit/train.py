@@ -19,7 +19,6 @@ has paper-scale sizes for a GPU. A checkpoint's ``config.json`` is the full pres
 """
 from __future__ import annotations
 
-import copy
 import hashlib
 import platform
 import time
@@ -84,15 +83,9 @@ SHIPPED_STEPS = 4000
 
 def preset_config(name: str = "tutorial", steps: int | None = None) -> dict:
     """A deep copy of preset ``name`` (``steps`` overrides the training length)."""
-    if name not in PRESETS:
-        raise ConfigError(f"unknown VAE preset {name!r}; choose one of {sorted(PRESETS)}")
-    cfg = copy.deepcopy(PRESETS[name])
-    cfg["preset"] = name
-    if steps is not None:
-        cfg["train"]["steps"] = int(steps)
-        cfg["train"]["val_every"] = min(cfg["train"]["val_every"], max(1, int(steps)))
-        cfg["train"]["ckpt_every"] = min(cfg["train"]["ckpt_every"], max(1, int(steps)))
-    return cfg
+    from ..learn.presets import preset_config as pick
+
+    return pick(PRESETS, name, steps, "VAE")
 
 
 def query_mix(sampling: dict) -> fields.QueryMix:

@@ -19,9 +19,14 @@ Two sources of edges, so the model meets at inference what it saw in training (p
   flattening resolves at inference.
 
 :class:`EdgeDataset` draws, per item and epoch, ``n_points`` sorted random arc samples of every edge
-(the first and last point always kept: an edge's ends are where it meets its partner) and moves
-every panel by a random offset of ``jitter_cm`` (Gaussian, per axis): generated placements are
-not exact. :func:`collate_edges` pads garments to the longest in the batch with a mask.
+(the first and last point always kept: an edge's ends are where it meets its partner), moves
+every panel by a random offset of ``jitter_cm`` (Gaussian, per axis: generated placements are not
+exact), and moves the whole garment: scaled by ``1 + scale_jitter · u`` about the body's centre,
+turned by ``yaw_deg · u`` about the vertical axis and shifted by ``shift_cm`` (Gaussian, per axis;
+u uniform in [−1, 1]). A seam is where two edges meet, wherever the garment sits: real garments are
+made for bodies of other sizes and sit higher or lower than the generated ones (GarmentCodeData's
+edge centroids lie 14 cm lower on average). :func:`collate_edges` pads garments to the longest in
+the batch with a mask.
 """
 from __future__ import annotations
 
@@ -117,20 +122,36 @@ def sample_fractions(n: int, dense: int, rng=None) -> np.ndarray:
     return np.concatenate([[0], inner, [dense - 1]])
 
 
-def model_inputs(g: EdgeGarment, n_points: int, rng=None, jitter_cm: float = 0.0) -> dict:
-    """Tensors of one garment for :class:`sewnb.models.stitch.StitchModel` (no batch axis)."""
+BODY_CENTRE = np.array([0.0, 100.0, 0.0], np.float32)  # cm; the garment scales about this point
+
+
+def garment_motion(rng, scale_jitter: float, yaw_deg: float, shift_cm: float):
+    """A random ``(rotation (3, 3), scale, shift (3,))`` of a whole garment (module docstring)."""
+    a = np.radians(yaw_deg) * rng.uniform(-1, 1)
+    R = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]], np.float32)
+    return R, np.float32(1.0 + scale_jitter * rng.uniform(-1, 1)), rng.normal(0, shift_cm, 3).astype(np.float32)
+
+
+def model_inputs(g: EdgeGarment, n_points: int, rng=None, jitter_cm: float = 0.0, scale_jitter: float = 0.0,
+                 yaw_deg: float = 0.0, shift_cm: float = 0.0) -> dict:
+    """Tensors of one garment for :class:`sewnb.models.stitch.StitchModel` (no batch axis); with
+    ``rng``, random point samples and the placement jitter of the module docstring."""
     dense = g.points.shape[1]
     idx = sample_fractions(n_points, dense, rng)
-    pts = g.points[:, idx]
-    if jitter_cm and rng is not None:
-        shift = rng.normal(0.0, jitter_cm, size=(int(g.panel.max()) + 1, 3)).astype(np.float32)
-        pts = pts + shift[g.panel][:, None]
+    pts, normals, scale = g.points[:, idx], g.normals, 1.0
+    if rng is not None:
+        if jitter_cm:
+            shift = rng.normal(0.0, jitter_cm, size=(int(g.panel.max()) + 1, 3)).astype(np.float32)
+            pts = pts + shift[g.panel][:, None]
+        R, scale, t = garment_motion(rng, scale_jitter, yaw_deg, shift_cm)
+        pts = (pts - BODY_CENTRE) @ R.T * scale + BODY_CENTRE + t
+        normals = normals @ R.T
     E = len(g)
     pair = np.zeros((E, E), np.float32)
     pair[g.pairs[:, 0], g.pairs[:, 1]] = 1.0
     frac = torch.as_tensor(idx / (dense - 1), dtype=torch.float32).expand(E, -1)
     return {"points": torch.as_tensor(pts), "frac": frac,
-            "normals": torch.as_tensor(g.normals), "lengths": torch.as_tensor(g.lengths),
+            "normals": torch.as_tensor(normals), "lengths": torch.as_tensor(g.lengths * scale),
             "sew": torch.as_tensor(g.sew), "pair": torch.as_tensor(pair)}
 
 
@@ -156,8 +177,9 @@ class EdgeDataset(torch.utils.data.Dataset):
     (a pure function of ``seed``, the epoch and the item)."""
 
     def __init__(self, garments: list[EdgeGarment], n_points: int = 16, jitter_cm: float = 0.0, seed: int = 0,
-                 augment: bool = True):
+                 augment: bool = True, scale_jitter: float = 0.0, yaw_deg: float = 0.0, shift_cm: float = 0.0):
         self.garments, self.n_points, self.jitter_cm = garments, n_points, jitter_cm
+        self.motion = dict(scale_jitter=scale_jitter, yaw_deg=yaw_deg, shift_cm=shift_cm)
         self.seed, self.augment, self.epoch = seed, augment, 0
 
     def set_epoch(self, epoch: int) -> None:
@@ -168,14 +190,16 @@ class EdgeDataset(torch.utils.data.Dataset):
 
     def __getitem__(self, i: int) -> dict:
         rng = np.random.default_rng([self.seed, self.epoch, i]) if self.augment else None
-        return model_inputs(self.garments[i], self.n_points, rng, self.jitter_cm)
+        return model_inputs(self.garments[i], self.n_points, rng, self.jitter_cm, **self.motion)
 
 
 def load_edge_garments(data_dir, split: str, roundtrip_dir=None, limit: int | None = None,
                        progress: bool = True) -> list[EdgeGarment]:
     """The garments of one split of a GCD-layout folder as :class:`EdgeGarment` items: true edges,
     and, when ``roundtrip_dir`` (a ``reconstruct`` output of the same folder) is given, the
-    round-trip edges of every garment it holds too."""
+    round-trip edges of every garment it holds too. ``data_dir`` may be a list of folders."""
+    if isinstance(data_dir, (list, tuple)):
+        return [g for d in data_dir for g in load_edge_garments(d, split, roundtrip_dir, limit, progress)]
     from tqdm.auto import tqdm
 
     from ..learn.data import GCDDataset

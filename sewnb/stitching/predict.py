@@ -153,3 +153,14 @@ def load_stitch(name: str = "stitch_tutorial"):
     cfg = PredictConfig(n_points=info.config.get("data", {}).get("n_points", 16),
                         **{k: v for k, v in p.items() if k in PredictConfig.__dataclass_fields__})
     return model, cfg, info
+
+
+def stitcher(name: str = "stitch_tutorial"):
+    """A function ``pattern -> pattern with predicted stitches``: ``"heuristic"`` for the geometric
+    baseline (with flattening), else the stitch checkpoint ``name``."""
+    if name == "heuristic":
+        from .heuristic import predict_stitches
+
+        return lambda pattern: predict_stitches(pattern, flatten=True)
+    model, cfg, _ = load_stitch(name)
+    return lambda pattern: predict(pattern, model, cfg)

@@ -38,15 +38,15 @@ _TUTORIAL = {
     # the point transformer dominates the cost: 64 channels, 2 blocks, k 8 take 1.7 s per step of 16
     # garments on one thread; 32 channels, 1 block, k 6 take 0.4 s
     "model": dict(width=128, depth=4, heads=4, point_channels=32, point_blocks=1, k=6, pair_dim=64),
-    "data": dict(n_points=16, jitter_cm=1.0),
+    "data": dict(n_points=16, jitter_cm=1.5, scale_jitter=0.1, yaw_deg=8.0, shift_cm=5.0),
     "loss": dict(pair_weight=1.0, pos_weight=1.0),
-    "train": dict(steps=2000, batch_size=16, lr=1e-3, weight_decay=0.01, lr_schedule="cosine", warmup=100,
+    "train": dict(steps=2500, batch_size=16, lr=1e-3, weight_decay=0.01, lr_schedule="cosine", warmup=100,
                   grad_clip=1.0, val_every=500, ckpt_every=250, log_every=25, seed=0),
     "predict": dict(sew_threshold=0.5, pair_threshold=0.5, length_tol=0.35),
 }
 _PAPER = {
     "model": dict(width=256, depth=6, heads=8, point_channels=128, point_blocks=2, k=16, pair_dim=128),
-    "data": dict(n_points=32, jitter_cm=1.0),
+    "data": dict(n_points=32, jitter_cm=1.5, scale_jitter=0.1, yaw_deg=8.0, shift_cm=5.0),
     "loss": dict(pair_weight=1.0, pos_weight=1.0),
     "train": dict(steps=100_000, batch_size=64, lr=2e-4, weight_decay=0.01, lr_schedule="cosine", warmup=2000,
                   grad_clip=1.0, val_every=5000, ckpt_every=5000, log_every=100, seed=0),
@@ -57,15 +57,9 @@ PRESETS = {"tutorial": _TUTORIAL, "paper": _PAPER}
 
 def preset_config(name: str = "tutorial", steps: int | None = None) -> dict:
     """A deep copy of preset ``name`` (``steps`` overrides the training length)."""
-    if name not in PRESETS:
-        raise ConfigError(f"unknown stitch preset {name!r}; choose one of {sorted(PRESETS)}")
-    cfg = copy.deepcopy(PRESETS[name])
-    cfg["preset"] = name
-    if steps is not None:
-        cfg["train"]["steps"] = int(steps)
-        for k in ("val_every", "ckpt_every"):
-            cfg["train"][k] = min(cfg["train"][k], max(1, int(steps)))
-    return cfg
+    from ..learn.presets import preset_config as pick
+
+    return pick(PRESETS, name, steps, "stitch")
 
 
 def stitch_loss(model, batch: dict, pair_weight: float = 1.0, pos_weight: float = 1.0):
@@ -119,7 +113,9 @@ def train_stitch(config: dict, train_garments, val_garments, run_dir=None, progr
     if not train_garments:
         raise ConfigError("no training garments for the stitch model")
     d = config["data"]
-    train_set = EdgeDataset(train_garments, d["n_points"], d["jitter_cm"], seed=config["train"]["seed"])
+    train_set = EdgeDataset(train_garments, d["n_points"], d["jitter_cm"], seed=config["train"]["seed"],
+                            scale_jitter=d.get("scale_jitter", 0.0), yaw_deg=d.get("yaw_deg", 0.0),
+                            shift_cm=d.get("shift_cm", 0.0))
     val_batch = (collate_edges([EdgeDataset(val_garments, d["n_points"], augment=False)[i]
                                 for i in range(len(val_garments))]) if val_garments else None)
     tcfg = TrainConfig(**config["train"])

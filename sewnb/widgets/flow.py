@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from .figure import FigureView
+
 
 def garment_trajectory(bundle, seed: int, steps: int = 16, method: str | None = None) -> list:
     """``[(t, x_t, x̂1), ...]`` (``steps + 1`` entries, tensors (1, N, D)) of one garment drawn with
@@ -39,7 +41,7 @@ def decode_estimate(bundle, x1_hat) -> dict:
                          stitch=False)[0]
 
 
-class FlowScrubber:
+class FlowScrubber(FigureView):
     """Owns the figure (flat layout | 3D placement); :meth:`set_seed` draws a new trajectory,
     :meth:`set_step` shows the decoded clean estimate of one step. ``state`` holds what the last
     update drew; decoded steps are cached per (seed, step)."""
@@ -90,14 +92,6 @@ class FlowScrubber:
         self._redraw()
         return d
 
-    def _redraw(self):
-        if self.output is None:
-            return
-        from IPython.display import display
-
-        with self.output:
-            self.output.clear_output(wait=True)
-            display(self.fig)
 
 
 def flow_widget(bundle, steps: int = 16, seed: int = 0):

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from .figure import FigureView
+
 
 # ----------------------------------------------------------------------------- pure compute
 def interpolate(z_a: torch.Tensor, z_b: torch.Tensor, t: float) -> torch.Tensor:
@@ -74,7 +76,7 @@ def decode_view(model, z: torch.Tensor, resolution: int = 96, mesh_resolution: i
 
 
 # ----------------------------------------------------------------------------- controller
-class LatentExplorer:
+class LatentExplorer(FigureView):
     """Owns the figure; :meth:`show` draws a latent, :meth:`set_pair` / :meth:`set_t` /
     :meth:`set_pca` change it. ``state`` holds what the last update drew."""
 
@@ -130,14 +132,6 @@ class LatentExplorer:
         self._redraw()
         return v
 
-    def _redraw(self):
-        if self.output is None:
-            return
-        from IPython.display import display
-
-        with self.output:
-            self.output.clear_output(wait=True)
-            display(self.fig)
 
     def set_pair(self, a: int, b: int):
         self.a, self.b = int(a), int(b)

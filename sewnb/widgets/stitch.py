@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .figure import FigureView
 
-class StitchExplorer:
+
+class StitchExplorer(FigureView):
     """The figure and the probabilities of one garment; :meth:`select` redraws."""
 
     def __init__(self, pattern, model, n_points: int = 16, top: int = 3):
@@ -78,14 +80,6 @@ class StitchExplorer:
         self._redraw()
         return self.state
 
-    def _redraw(self):
-        if self.output is None:
-            return
-        from IPython.display import display
-
-        with self.output:
-            self.output.clear_output(wait=True)
-            display(self.fig)
 
 
 def stitch_widget(pattern, model, n_points: int = 16, start=None):

@@ -126,12 +126,15 @@ CELLS = [
     md("""
     ## Practical 3: training
 
-    `python -m sewnb train stitch --preset tutorial --data DIR --roundtrip RT` trains on the true
-    edges of 2,820 generated garments and on the *round-trip* edges of 1,000 of them: the same panels
-    encoded by the VAE, decoded, meshed and split into edges at the detected endpoints (notebook
-    04), so the model meets in training the edges it will see on generated garments. A decoded edge
-    takes its labels from where it lies on the original panel. The curves are stored with the
-    checkpoint; below, a fresh small model trains a few steps on six garments to show the loop.
+    `python -m sewnb train stitch --preset tutorial --data DIR --roundtrip RT --extra DIR2` trains on
+    the true edges of about 4,000 generated garments (on the mean body and on random bodies) and on
+    the *round-trip* edges of 1,000 of them: the same panels encoded by the VAE, decoded, meshed and
+    split into edges at the detected endpoints (notebook 04), so the model meets in training the
+    edges it will see on generated garments. A decoded edge takes its labels from where it lies on
+    the original panel. Every garment is also moved at random as a whole (scale, a turn about the
+    vertical, a shift) and panel by panel (a few cm): a seam is where two edges meet, wherever the
+    garment sits. The curves are stored with the checkpoint; below, a fresh small model trains a
+    few steps on six garments to show the loop.
     """),
     code("""
     from sewnb.models.stitch import build_stitch_model
@@ -198,7 +201,7 @@ CELLS = [
     res = evaluate_stitch([(g, g) for g in held_out], model, pcfg, progress=False)
     print(format_table(res["rows"]))
     assert all(r["stitch_valid"] == 1.0 for r in res["rows"])
-    sewnb.key("stitch F1 of the model on held-out generated garments", res["rows"][0]["f1"], "{:.3f}")
+    sewnb.key("stitch F1 of the model on held-out generated garments", res["rows"][0]["f1"], "{:.3f}");
     """),
     md("""
     ## Practical 5: decoded edges and flattening
@@ -262,11 +265,13 @@ CELLS = [
     w
     """),
     code("""
-    first = explorer.state
-    w.children[0].value = es.index()[garment.stitches[0].a]
+    before = explorer.n_updates
+    seam = garment.stitches[-1]
+    w.children[0].value = es.index()[seam.b]      # what choosing it in the dropdown does
     print(f"{explorer.state['edge']}: sewn p = {explorer.state['sew']:.2f}; partners",
           [(k, round(p, 2)) for k, p in explorer.state["partners"]])
-    assert explorer.n_updates == 2 and explorer.state["edge"] == tuple(garment.stitches[0].a)
+    assert explorer.n_updates == before + 1 and explorer.state["edge"] == tuple(seam.b)
+    assert explorer.state["partners"][0][0] == tuple(seam.a), "the true partner should come first"
     """),
     md("""
     ## Practical 6: the evaluation
@@ -298,7 +303,15 @@ CELLS = [
     * **Decoded edges.** Scores on round-trip edges are lower for both predictors: the VAE's edge
       counts are often wrong, so a seam can only be recovered partly or by splitting edges. The
       stitch model was trained on such edges, which is what lets it see a seam across a lost
-      corner.
+      corner; it stays well above the baseline there.
+    * **Real garments.** On GarmentCodeData's own garments (never trained on) the model falls
+      *below* the baseline: it has learned the layouts of sewnb's generator, and real garments sit
+      differently (about 14 cm lower on average, sleeves farther out) and have structures the
+      generator never makes (inserted godet panels, strapless bodices, other darts). On 200 real
+      garments its recall is 0.77 on darts and 0.56 on the other seams, against 1.00 and 0.73 for
+      the baseline, whose fixed rules do not depend on the layout. Training data that covers the
+      real distribution — GarmentCodeData itself, at the paper's scale — is the remedy; the
+      placement augmentation here narrows the gap only a little.
     * **Why flatten.** GarmentCode and every simulator in this tutorial sew exactly one edge to
       one edge. Generated panels do not promise that their edges line up one to one, so the
       one-to-many matches the model finds are cut at the partners' length fractions.
