@@ -224,3 +224,23 @@ def test_train_and_evaluate_commands(tmp_path, monkeypatch, garments):
     assert ev["model/garments"] == 1 and ev["heuristic/garments"] == 1 and 0 <= ev["model/f1"] <= 1
     assert ev["model/stitch_valid"] == 1.0
     assert main(["evaluate", "stitch", "--data", str(data), "--checkpoint", "st", "--edges", "nope"]) == 2
+
+
+def test_the_shipped_checkpoint_sews_held_out_garments(garments):
+    """stitch_tutorial on generated garments it never saw: every stitch found (F1 1.000 on the
+    test split, benchmarks/RESULTS.md), the result valid; the heuristic stitcher also works."""
+    from sewnb.stitching import mean_stitch_scores, stitch_scores
+    from sewnb.stitching.predict import stitcher
+
+    sew = stitcher("stitch_tutorial")
+    bare = []
+    for g in garments[:4]:
+        b = g.copy()
+        b.stitches = []
+        bare.append(b)
+    preds = [sew(b) for b in bare]
+    m = mean_stitch_scores([stitch_scores(q, g) for q, g in zip(preds, garments)])
+    assert m["f1"] > 0.95, m
+    assert all(validate_pattern(q) == [] for q in preds)
+    q = stitcher("heuristic")(bare[0])
+    assert q.stitches and validate_pattern(q) == []

@@ -172,8 +172,8 @@ CELLS = [
 
     Draw a panel count, integrate the flow from noise over that many slots (the checkpoint's
     sampler: midpoint steps), and decode each slot into a panel: VAE fields → mesh → endpoints → fitted edges
-    → cm → 3D placement. Stitches come from the geometric baseline of `sewnb.stitching` (edges that
-    meet in 3D with matching lengths; notebook 06 learns them).
+    → cm → 3D placement. Stitches come from the stitch model of notebook 06, which reads the placed
+    edges (`load_flow(..., stitch="heuristic")` sews with the geometric baseline instead).
     """),
     code("""
     from sewnb.flow.generate import sample_patterns
