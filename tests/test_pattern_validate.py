@@ -178,6 +178,33 @@ def test_self_intersection(tmp_path):
     expect_validate_problem(tmp_path, d, "self_intersection", "strap")
 
 
+def test_a_symmetric_bow_tie_is_self_crossing_not_zero_area(tmp_path):
+    d = spec()
+    d["pattern"]["panels"]["strap"]["vertices"] = [[0, 0], [4, 10], [4, 0], [0, 10]]  # lobes of equal area
+    expect_validate_problem(tmp_path, d, "self_intersection", "strap")
+
+
+def test_json_nested_too_deeply_is_a_problem_not_a_crash(tmp_path):
+    f = write(tmp_path, "[" * 200_000 + "]" * 200_000)
+    (p,) = validate_file(f)
+    assert p.kind == "malformed_json" and "nested" in p.message and p.file == str(f)
+    with pytest.raises(PatternError, match="nested"):
+        load_pattern(f)
+
+
+def test_load_valid_pattern_refuses_what_validate_refuses(tmp_path):
+    from sewnb.pattern.gcio import load_valid_pattern
+
+    d = spec()
+    d["pattern"]["stitches"][0][0]["edge"] = 99
+    f = write(tmp_path, d)
+    load_pattern(f)  # structurally readable ...
+    with pytest.raises(PatternError) as e:  # ... but not sound
+        load_valid_pattern(f)
+    assert e.value.kind == "missing_stitch_edge" and e.value.file == str(f)
+    assert load_valid_pattern(write(tmp_path, spec(), "ok_specification.json")).n_panels > 0
+
+
 def test_missing_stitch_panel(tmp_path):
     d = spec()
     d["pattern"]["stitches"][1][0]["panel"] = "sleeve"

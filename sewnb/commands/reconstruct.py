@@ -9,6 +9,9 @@ whose midpoint is nearest (cm); panels that fail to decode keep their original o
 listed in ``OUT/reconstruct_report.json``, with the stitches that could not be mapped one-to-one
 (a decoded panel with too few edges; see :func:`sewnb.implicit.roundtrip.rebuild`), so every written spec validates.
 
+Every spec is read and checked as ``validate`` checks it (:func:`sewnb.pattern.gcio.load_valid_pattern`):
+an invalid one (a stitch to a missing edge or panel, a degenerate or self-crossing panel) is
+skipped, named in the report's ``bad_files`` and counted, the others go on, and the exit code is 1.
 Garments are processed in chunks of ``--chunk`` and each spec is written atomically, so a killed run
 resumes where it stopped: garments whose spec is already in ``OUT`` are skipped (the report covers the
 garments of this run). The input's split file is copied, so ``OUT`` keeps the input's splits (the
@@ -40,18 +43,22 @@ def run(args) -> int:
     from tqdm.auto import tqdm
 
     from ..core import config
+    from ..core.errors import ConfigError, PatternError
     from ..core.fileio import atomic_write_json
     from ..core.report import emit
     from ..implicit import evaluate as vae_eval
     from ..implicit.roundtrip import decode_garments, rebuild
-    from ..pattern import load_pattern, save_pattern
+    from ..pattern import save_pattern
     from ..pattern.folders import find_split_file, spec_id
+    from ..pattern.gcio import load_valid_pattern
     from .evaluate import resolve_split
 
     config.setup(0)
     model, info = vae_eval.load_vae(args.checkpoint)
     split, files = resolve_split(args.data, args.split)
     files = files[: args.limit]
+    if not files:
+        raise ConfigError(f"no GarmentCode spec files in the {split} split", file=str(args.data))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     split_file = find_split_file(args.data)
@@ -59,9 +66,17 @@ def run(args) -> int:
         shutil.copyfile(split_file, out / split_file.name)
     todo = [f for f in files if not (out / spec_id(f) / f"{spec_id(f)}_specification.json").is_file()]
     mesh_kw = {"resolution": args.resolution} if args.resolution else None
-    rows, failed, dropped, n_panels, n_stitches = [], [], [], 0, 0
+    rows, failed, dropped, bad, n_panels, n_stitches = [], [], [], [], 0, 0
     for c in tqdm(range(0, len(todo), max(1, args.chunk)), desc="reconstruct", unit="chunk"):
-        patterns = [load_pattern(f) for f in todo[c: c + max(1, args.chunk)]]
+        patterns = []
+        for f in todo[c: c + max(1, args.chunk)]:
+            try:  # a broken spec is reported and skipped; the others go on
+                patterns.append(load_valid_pattern(f))
+            except PatternError as e:
+                bad.append({"file": str(f), "error": str(e)})
+                print(f"skipped: {e}")
+        if not patterns:
+            continue
         r, decoded, f = decode_garments(model, info, patterns, args.batch, mesh_kw)
         rows += r
         failed += f
@@ -72,12 +87,12 @@ def run(args) -> int:
             n_stitches += len(pat.stitches)
             save_pattern(rebuilt, out / pat.name / f"{pat.name}_specification.json")
     atomic_write_json(out / "reconstruct_report.json", {"checkpoint": args.checkpoint, "data": str(args.data),
-                                                        "split": split, "n_garments": len(todo),
+                                                        "split": split, "n_garments": len(todo) - len(bad),
                                                         "n_skipped": len(files) - len(todo),
                                                         "n_panels": n_panels, "failed": failed,
-                                                        "dropped_stitches": dropped})
+                                                        "bad_files": bad, "dropped_stitches": dropped})
     summary = vae_eval.summarize(rows) if rows else []
-    emit(summary, f"reconstructed {len(todo)} garments ({n_panels} panels, {len(failed)} failed, "
-         f"{len(dropped)} of {n_stitches} stitches dropped; {len(files) - len(todo)} already there) -> {out}",
-         args.json, key="group")
-    return 0
+    emit(summary, f"reconstructed {len(todo) - len(bad)} garments ({n_panels} panels, {len(failed)} failed, "
+         f"{len(dropped)} of {n_stitches} stitches dropped; {len(files) - len(todo)} already there; "
+         f"{len(bad)} invalid spec(s) skipped) -> {out}", args.json, key="group")
+    return 1 if bad else 0

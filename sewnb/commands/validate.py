@@ -28,6 +28,11 @@ def run(args) -> int:
     from ..pattern.gcio import validate_file
 
     files = find_specs(*args.paths)
+    if not files:
+        from ..core.errors import ConfigError
+
+        raise ConfigError("no GarmentCode spec files (*_specification.json, or *.json with a 'pattern') found",
+                          file=", ".join(map(str, args.paths)))
     kinds, invalid, shown = Counter(), 0, 0
     for f in tqdm(files, desc="validate", unit="file", disable=len(files) < 20, file=sys.stderr):
         problems = validate_file(f)

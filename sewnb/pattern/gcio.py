@@ -245,10 +245,17 @@ def read_pattern_dict(d, file=None, name=None):
     return p, r.problems
 
 
+MAX_SPEC_BYTES = 64 * 2**20  # the largest GarmentCodeData spec is under 1 MB
+
+
 def read_pattern_file(path):
-    """``(pattern or None, structural problems)`` of a spec file, without raising."""
+    """``(pattern or None, structural problems)`` of a spec file, without raising. Files over
+    :data:`MAX_SPEC_BYTES` and JSON nested deeper than Python's parser allows are problems too."""
     path = Path(path)
     try:
+        if path.stat().st_size > MAX_SPEC_BYTES:
+            return None, [Problem("too_large", f"file is {path.stat().st_size / 2**20:.0f} MB, more than a spec "
+                                  f"can be ({MAX_SPEC_BYTES / 2**20:.0f} MB)", str(path))]
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
         return None, [Problem("unreadable", f"cannot read file: {e}", str(path))]
@@ -257,6 +264,8 @@ def read_pattern_file(path):
     except json.JSONDecodeError as e:
         return None, [Problem("malformed_json", f"invalid JSON: {e.msg} at line {e.lineno} column {e.colno}",
                               str(path))]
+    except RecursionError:
+        return None, [Problem("malformed_json", "invalid JSON: nested too deeply to be a spec", str(path))]
     return read_pattern_dict(d, file=str(path))
 
 
@@ -266,6 +275,15 @@ def validate_file(path) -> list[Problem]:
     if pattern is not None:
         problems = problems + validate_pattern(pattern, file=str(path))
     return problems
+
+
+def load_valid_pattern(path) -> Pattern:
+    """Read a spec and check it as ``validate`` does (structure, geometry, stitches): the sound
+    :class:`Pattern`, or a :class:`PatternError` naming the file, panel and edge of the first
+    problem (``.problems`` holds all). Commands that build on a pattern (reconstruct, drape) read
+    through this, so a stitch to a missing edge or a degenerate panel never reaches them."""
+    raise_first(validate_file(path))
+    return load_pattern(path)
 
 
 def pattern_from_dict(d, file=None, name=None) -> Pattern:

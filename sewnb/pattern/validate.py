@@ -103,6 +103,15 @@ def panel_structure_problems(panel, file=None) -> list[Problem]:
     return out
 
 
+def _flat(panel, tol_cm: float = 1e-3) -> bool:
+    """Whether the panel's outline lies on one line (its points' smallest principal spread is
+    under ``tol_cm``): a zero-area panel that is not flat is a self-crossing one (a bow-tie)."""
+    p = panel.polygon(spacing=max(float(panel.edge_lengths().sum()) / 256, 1e-3), split_lines=False)
+    if len(p) < 3:
+        return True
+    return float(np.linalg.svd(p - p.mean(0), compute_uv=False)[-1]) / np.sqrt(len(p)) < tol_cm
+
+
 def panel_geometry_problems(panel, file=None) -> list[Problem]:
     """Zero-length edges, zero area, self-intersection of a structurally sound panel."""
     out = []
@@ -119,9 +128,9 @@ def panel_geometry_problems(panel, file=None) -> list[Problem]:
         return [Problem("out_of_range", f"panel is larger than {MAX_EXTENT_CM:g} cm (edge length "
                         f"{lengths[i]:.4g} cm): wrong units or a broken curvature", file, panel.name, i)]
     area = panel.area()
-    if area < ZERO_AREA_CM2:
+    if area < ZERO_AREA_CM2 and _flat(panel):
         out.append(Problem("zero_area", f"panel encloses {area:.3g} cm² (zero area)", file, panel.name))
-    elif panel.self_intersects():
+    elif area < ZERO_AREA_CM2 or panel.self_intersects():  # lobes of opposite sign cancel: a bow-tie
         out.append(Problem("self_intersection", "panel boundary crosses itself", file, panel.name))
     return out
 

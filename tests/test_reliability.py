@@ -1,0 +1,51 @@
+"""Commands meet broken input: each bad spec is named and skipped, the others go on, the exit code
+says some failed, and a command given nothing to read says so (no traceback, nothing written
+that fails validation)."""
+import json
+
+from sewnb.pattern import pattern_to_dict, save_pattern, validate_file
+from sewnb.pattern.examples import example_pattern
+
+
+def _folder(root):
+    """Four garments: one sound, and a stitch to a missing edge, to a missing panel, a flat panel."""
+    good = example_pattern()
+    save_pattern(good, root / "good" / "good_specification.json")
+    broken = {"bad_edge": ("edge", 99), "bad_panel": ("panel", "ghost")}
+    for name, (key, value) in broken.items():
+        d = pattern_to_dict(good)
+        d["pattern"]["stitches"][0][0][key] = value
+        (root / name).mkdir(parents=True)
+        (root / name / f"{name}_specification.json").write_text(json.dumps(d))
+    d = pattern_to_dict(good)
+    d["pattern"]["panels"]["strap"]["vertices"] = [[0, 0], [4, 0], [8, 0], [2, 0]]
+    (root / "flat").mkdir()
+    (root / "flat" / "flat_specification.json").write_text(json.dumps(d))
+
+
+def test_reconstruct_skips_and_names_bad_specs(tmp_path, capsys):
+    import sewnb
+    from sewnb.cli import main
+
+    sewnb.setup(0, verbose=False)
+    data, out = tmp_path / "in", tmp_path / "out"
+    _folder(data)
+    assert main(["reconstruct", "--data", str(data), "--out", str(out), "--resolution", "48"]) == 1
+    rep = json.loads((out / "reconstruct_report.json").read_text())
+    assert {b["file"].split("/")[-2] for b in rep["bad_files"]} == {"bad_edge", "bad_panel", "flat"}
+    assert rep["n_garments"] == 1
+    written = list(out.glob("*/*_specification.json"))
+    assert [p.parent.name for p in written] == ["good"]
+    assert all(validate_file(p) == [] for p in written)
+    assert "3 invalid spec(s) skipped" in capsys.readouterr().out
+
+
+def test_commands_given_nothing_to_read_fail(tmp_path, capsys):
+    from sewnb.cli import main
+
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert main(["validate", str(empty)]) == 2
+    assert "no GarmentCode spec files" in capsys.readouterr().err
+    assert main(["reconstruct", "--data", str(empty), "--out", str(tmp_path / "o")]) == 2
+    assert "no GarmentCode spec files" in capsys.readouterr().err
