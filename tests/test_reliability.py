@@ -49,3 +49,27 @@ def test_commands_given_nothing_to_read_fail(tmp_path, capsys):
     assert "no GarmentCode spec files" in capsys.readouterr().err
     assert main(["reconstruct", "--data", str(empty), "--out", str(tmp_path / "o")]) == 2
     assert "no GarmentCode spec files" in capsys.readouterr().err
+
+
+def test_drape_says_why_a_spec_was_not_built(tmp_path, capsys):
+    from sewnb.cli import main
+
+    data = tmp_path / "in"
+    _folder(data)
+    for name in ("good", "flat", "bad_panel"):
+        import shutil
+
+        shutil.rmtree(data / name)
+    assert main(["drape", "--data", str(data), "--quiet", "--resolution", "4", "--max-frames", "5"]) == 0
+    out = capsys.readouterr().out
+    assert "not built: bad_edge" in out and "99" in out
+
+
+def test_render_refuses_a_garbage_mesh(tmp_path, capsys):
+    from sewnb.cli import main
+
+    for name, text in (("junk.ply", "ply\nformat nonsense\n"), ("empty.obj", "# nothing\n")):
+        f = tmp_path / name
+        f.write_text(text)
+        assert main(["render", str(f), "--out", str(tmp_path / "x.png"), "--size", "16"]) == 2
+        assert str(f) in capsys.readouterr().err

@@ -229,4 +229,7 @@ def run(args) -> int:
         emit(table, title=f"drape: {args.data}")
     emit([{"metric": k, "value": v} for k, v in s.items()], title="draping success rate (DSR)",
          json_path=args.json, key="metric", extra=flat_rows(rows))
+    unbuilt = [r for r in rows if "build" in r.get("failures", [])]
+    for r in unbuilt:  # a spec that could not be read or triangulated: say why, here
+        print(f"not built: {r['name']}: {r.get('error', '?')}")
     return 0

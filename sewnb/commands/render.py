@@ -41,7 +41,13 @@ def run(args) -> int:
             v, f, _ = gm.welded(res.x)
             meshes.append(trimesh.Trimesh(v, f, process=False))
         else:
-            meshes.append(trimesh.load(g, process=False, force="mesh"))
+            try:
+                mesh = trimesh.load(g, process=False, force="mesh")
+            except Exception as e:  # noqa: BLE001 -- trimesh raises many kinds on a broken file
+                raise ConfigError(f"not a readable mesh: {type(e).__name__}: {e}", file=str(g)) from e
+            if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+                raise ConfigError("the file holds no triangles (an empty or broken mesh)", file=str(g))
+            meshes.append(mesh)
     out = Path(args.out)
     for view in [v.strip() for v in args.views.split(",") if v.strip()]:
         t = time.time()
