@@ -67,3 +67,31 @@ def test_load_or_train_trains_once(tmp_path):
     assert torch.all(m2[0].weight == 0.25) and info2.metrics == {"steps": 3}
     with pytest.raises(CheckpointError, match="config mismatch"):
         checkpoints.load_or_train("net", build, train, {**CFG, "hidden": 5}, root=tmp_path)
+
+
+def _resign(d):
+    """Rewrite the manifest after a deliberate change (a corrupt file that still matches it)."""
+    lines = [f"{checkpoints._sha256(d / f)}  {f}" for f in checkpoints.FILES]
+    (d / checkpoints.MANIFEST).write_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.parametrize("damage, where", [
+    (lambda d: (d / "model.pt").write_bytes(b"not a torch file"), "model.pt"),
+    (lambda d: torch.save({"w": [1, 2]}, d / "model.pt"), "model.pt"),  # not tensors
+    (lambda d: (d / "config.json").write_text(json.dumps({"d_in": "abc", "hidden": 8})), "config.json"),
+    (lambda d: (d / "config.json").write_text("[1, 2]"), "config.json"),
+])
+def test_broken_checkpoints_raise_checkpoint_errors(tmp_path, damage, where):
+    d = checkpoints.save("net", build(CFG), CFG, {}, root=tmp_path)
+    damage(d)
+    _resign(d)
+    with pytest.raises(CheckpointError) as e:
+        checkpoints.load("net", build, root=tmp_path)
+    assert where in str(e.value)
+
+
+def test_a_malformed_manifest_line_is_a_checkpoint_error(tmp_path):
+    d = checkpoints.save("net", build(CFG), CFG, {}, root=tmp_path)
+    (d / checkpoints.MANIFEST).write_text("garbage\n")
+    with pytest.raises(CheckpointError, match="manifest line 1"):
+        checkpoints.load("net", build, root=tmp_path)

@@ -21,7 +21,7 @@ from pathlib import Path
 import torch
 
 from ..core.config import checkpoint_dir
-from ..core.errors import CheckpointError
+from ..core.errors import CheckpointError, SewnbError
 from ..core.fileio import atomic_write_bytes, atomic_write_json, atomic_write_text
 
 FILES = ("model.pt", "config.json", "metrics.json")
@@ -76,9 +76,16 @@ def read_info(name: str, root=None) -> CheckpointInfo:
         missing = [f for f in FILES + (MANIFEST,) if not (d / f).is_file()]
         raise CheckpointError(f"checkpoint {name!r} is incomplete or missing ({', '.join(missing)})", file=d)
     hashes = {}
-    for line in (d / MANIFEST).read_text().splitlines():
+    try:
+        text = (d / MANIFEST).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise CheckpointError(f"cannot read the manifest: {e}", file=d / MANIFEST) from e
+    for k, line in enumerate(text.splitlines(), 1):
         if line.strip():
-            digest, fname = line.split(maxsplit=1)
+            parts = line.split(maxsplit=1)
+            if len(parts) != 2 or len(parts[0]) != 64:
+                raise CheckpointError(f"manifest line {k} is not '<sha256>  <file>': {line[:80]!r}", file=d / MANIFEST)
+            digest, fname = parts
             hashes[fname.strip()] = digest
     for f in FILES:
         if f not in hashes:
@@ -91,8 +98,11 @@ def read_info(name: str, root=None) -> CheckpointInfo:
     try:
         config = json.loads((d / "config.json").read_text())
         metrics = json.loads((d / "metrics.json").read_text())
-    except json.JSONDecodeError as e:
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as e:
         raise CheckpointError(f"malformed JSON: {e}", file=d) from e
+    for what, obj in (("config.json", config), ("metrics.json", metrics)):
+        if not isinstance(obj, dict):
+            raise CheckpointError(f"{what} holds a {type(obj).__name__}, not an object", file=d / what)
     return CheckpointInfo(name=name, path=d, config=config, metrics=metrics, sha256=hashes)
 
 
@@ -122,8 +132,20 @@ def load(name: str, build: Callable[[dict], torch.nn.Module], root=None, expect_
         diff = config_diff({k: info.config.get(k) for k in expect_config}, expect_config)
         if diff:
             raise CheckpointError("config mismatch: " + "; ".join(diff), file=info.path / "config.json")
-    model = build(info.config)
-    state = torch.load(info.path / "model.pt", map_location=map_location, weights_only=True)
+    try:
+        model = build(info.config)
+    except CheckpointError:
+        raise
+    except (SewnbError, TypeError, ValueError, KeyError, AttributeError) as e:
+        raise CheckpointError(f"the config does not build a model: {type(e).__name__}: {e}",
+                              file=info.path / "config.json") from e
+    try:
+        state = torch.load(info.path / "model.pt", map_location=map_location, weights_only=True)
+    except Exception as e:  # noqa: BLE001 -- torch raises RuntimeError, UnpicklingError, EOFError, ...
+        raise CheckpointError(f"cannot load the weights: {type(e).__name__}: {str(e)[:200]}",
+                              file=info.path / "model.pt") from e
+    if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
+        raise CheckpointError("the weights file does not hold a state_dict of tensors", file=info.path / "model.pt")
     own = model.state_dict()
     problems = [f"missing {k}" for k in own if k not in state]
     problems += [f"unexpected {k}" for k in state if k not in own]
