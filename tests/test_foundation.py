@@ -57,6 +57,21 @@ def test_atomic_write_leaves_nothing_on_failure(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["x.json"]
 
 
+def test_atomic_writes_get_the_umask_mode(tmp_path):
+    import os
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        atomic_write_json(tmp_path / "a.json", {})
+        os.umask(0o077)
+        atomic_write_json(tmp_path / "b.json", {})
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "a.json").stat().st_mode) == 0o644
+    assert stat.S_IMODE((tmp_path / "b.json").stat().st_mode) == 0o600
+
+
 def test_table_and_flat_json(tmp_path, capsys):
     rows = [{"family": "torso", "iou": 0.95123, "n": 12}, {"family": "cuff", "iou": 0.8, "n": 3}]
     text = format_table(rows, title="T")

@@ -73,3 +73,36 @@ def test_render_refuses_a_garbage_mesh(tmp_path, capsys):
         f.write_text(text)
         assert main(["render", str(f), "--out", str(tmp_path / "x.png"), "--size", "16"]) == 2
         assert str(f) in capsys.readouterr().err
+
+
+def test_a_killed_generate_keeps_its_split_and_resumes_to_the_same_folder(tmp_path, monkeypatch):
+    import os
+
+    import pytest
+
+    from sewnb.commands import generate as G
+
+    real = G.make_one
+
+    def dies_at_the_third(job):
+        if job[2] == 2:
+            raise KeyboardInterrupt
+        return real(job)
+
+    monkeypatch.setattr(G, "make_one", dies_at_the_third)
+    out = tmp_path / "killed"
+    with pytest.raises(KeyboardInterrupt):
+        G.generate(out, 5, seed=5, workers=1, progress=False)
+    split_killed = json.loads((out / G.SPLIT_FILE).read_text())
+    stale = out / "sewnb_5_000002" / ".sewnb_5_000002_specification.json.x.tmp"
+    stale.parent.mkdir(exist_ok=True)
+    stale.write_text("half")
+    os.utime(stale, (1, 1))
+    monkeypatch.setattr(G, "make_one", real)
+    G.generate(out, 5, seed=5, workers=1, progress=False)
+    G.generate(tmp_path / "whole", 5, seed=5, workers=1, progress=False)
+    whole = json.loads((tmp_path / "whole" / G.SPLIT_FILE).read_text())
+    assert split_killed == whole == json.loads((out / G.SPLIT_FILE).read_text())
+    assert not list(out.rglob("*.tmp"))
+    for f in (tmp_path / "whole").rglob("*_specification.json"):
+        assert (out / f.relative_to(tmp_path / "whole")).read_text() == f.read_text()

@@ -75,6 +75,7 @@ def generate(out, n: int, seed: int = 0, workers: int | None = None, family: str
              random_bodies: bool = False, start: int = 0, progress: bool = True) -> dict:
     """Write garments ``start .. start+n-1`` and the split file; returns counts."""
     import os
+    import time
     from multiprocessing import get_context
     from pathlib import Path
 
@@ -84,16 +85,12 @@ def generate(out, n: int, seed: int = 0, workers: int | None = None, family: str
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    jobs = [(str(out), seed, i, family, random_bodies) for i in range(start, start + n)]
-    workers = max(1, min(workers or os.cpu_count() or 1, n))
-    bar = dict(total=n, desc="generate", unit="garment", disable=not progress)
-    if workers > 1:
-        with get_context("spawn").Pool(workers) as pool:
-            results = list(tqdm(pool.imap(make_one, jobs, chunksize=max(1, min(64, n // (4 * workers) or 1))), **bar))
-    else:
-        results = [make_one(j) for j in tqdm(jobs, **bar)]
-    present = [(sid, i) for i in range(start, start + n)
-               for sid in [garment_id(seed, i)] if (out / sid / f"{sid}_specification.json").is_file()]
+    started = time.time()
+    for stale in out.rglob(".*.tmp"):  # left by a killed run's atomic writes
+        if stale.stat().st_mtime < started:
+            stale.unlink(missing_ok=True)
+    # the split first: it depends only on (seed, index), so a killed run leaves the same split file
+    # an uninterrupted one writes, and no garment of a resumed run can land in another split
     split_path = out / SPLIT_FILE
     split = {name: [] for name, _ in SPLIT}
     if split_path.is_file():  # keep ids of earlier runs in the same folder
@@ -102,10 +99,18 @@ def generate(out, n: int, seed: int = 0, workers: int | None = None, family: str
         for k, v in read_split(split_path).items():
             split[k] = list(v)
     known = {s for v in split.values() for s in v}
-    for sid, i in present:
-        if sid not in known:
+    for i in range(start, start + n):
+        if (sid := garment_id(seed, i)) not in known:
             split[split_of(seed, i)].append(sid)
     atomic_write_json(split_path, {k: sorted(v) for k, v in split.items()})
+    jobs = [(str(out), seed, i, family, random_bodies) for i in range(start, start + n)]
+    workers = max(1, min(workers or os.cpu_count() or 1, n))
+    bar = dict(total=n, desc="generate", unit="garment", disable=not progress)
+    if workers > 1:
+        with get_context("spawn").Pool(workers) as pool:
+            results = list(tqdm(pool.imap(make_one, jobs, chunksize=max(1, min(64, n // (4 * workers) or 1))), **bar))
+    else:
+        results = [make_one(j) for j in tqdm(jobs, **bar)]
     _record_run(out, dict(n=n, seed=seed, family=family, random_bodies=random_bodies, start=start))
     return {"written": sum(r[1] == "written" for r in results), "skipped": sum(r[1] == "skipped" for r in results),
             "invalid": sum(r[2] > 0 for r in results), **{f"split {k}": len(v) for k, v in split.items()}}

@@ -1,4 +1,5 @@
-"""Atomic file writes: nothing is ever half-written (write a temp file, then rename)."""
+"""Atomic file writes: nothing is ever half-written (write a temp file, then rename). The file
+gets the mode a plain ``open`` would give it (``0o666`` less the umask), not the temp file's 0600."""
 from __future__ import annotations
 
 import contextlib
@@ -6,6 +7,12 @@ import json
 import os
 import tempfile
 from pathlib import Path
+
+
+def _umask() -> int:
+    mask = os.umask(0)  # the only portable way to read it is to set it
+    os.umask(mask)
+    return mask
 
 
 @contextlib.contextmanager
@@ -23,6 +30,7 @@ def atomic_open(path, mode: str = "w", **kwargs):
             yield f
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
