@@ -106,3 +106,21 @@ def test_a_killed_generate_keeps_its_split_and_resumes_to_the_same_folder(tmp_pa
     assert not list(out.rglob("*.tmp"))
     for f in (tmp_path / "whole").rglob("*_specification.json"):
         assert (out / f.relative_to(tmp_path / "whole")).read_text() == f.read_text()
+
+
+def test_drape_refuses_a_huge_edge_at_once(tmp_path, capsys):
+    import time
+
+    from sewnb.cli import main
+
+    d = pattern_to_dict(example_pattern())
+    strap = d["pattern"]["panels"]["strap"]
+    strap["vertices"][1] = [8e6, 0.0]
+    strap["edges"][0]["curvature"] = {"type": "quadratic", "params": [[0.5, 0.3]]}
+    (tmp_path / "in" / "huge").mkdir(parents=True)
+    (tmp_path / "in" / "huge" / "huge_specification.json").write_text(json.dumps(d))
+    t0 = time.time()
+    assert main(["drape", "--data", str(tmp_path / "in"), "--quiet", "--max-frames", "5"]) == 0
+    assert time.time() - t0 < 60
+    out = capsys.readouterr().out
+    assert "not built: huge" in out and "implausibly large" in out

@@ -199,6 +199,9 @@ def drape_file(path, body=None, cfg=None, out_dir=None, grid_spacing: float = 1.
     t0 = time.time()
     try:
         pattern = load_pattern(path)
+        too_big = [p for p in pattern.validate() if p.kind in ("out_of_range", "bad_number")]
+        if too_big:  # meshing a panel of kilometres would run for hours: refuse it first
+            raise too_big[0].error()
         gm = garment_mesh(pattern, cfg.resolution)
     except (SewnbError, ValueError, KeyError, IndexError) as e:
         row.update(panels=-1, failures=["build"], error=str(e)[:200], seconds=round(time.time() - t0, 2))
