@@ -124,3 +124,13 @@ def test_drape_refuses_a_huge_edge_at_once(tmp_path, capsys):
     assert time.time() - t0 < 60
     out = capsys.readouterr().out
     assert "not built: huge" in out and "implausibly large" in out
+
+
+def test_stats_leaves_out_and_names_invalid_specs(tmp_path, capsys):
+    from sewnb.cli import main
+
+    data = tmp_path / "in"
+    _folder(data)
+    assert main(["stats", str(data), "--workers", "1"]) == 1
+    out = capsys.readouterr().out
+    assert out.count("invalid, left out:") == 3 and "names edge 99" in out and "zero area" in out

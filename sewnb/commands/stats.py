@@ -16,13 +16,19 @@ def register(sub):
 
 
 def _record(path):
+    """``(record, None)`` of a sound spec, ``(None, error text)`` of one ``validate`` refuses."""
+    from ..core.errors import PatternError
     from ..garments.stats import pattern_record
-    from ..pattern import load_pattern
+    from ..pattern.gcio import load_valid_pattern
 
-    return pattern_record(load_pattern(path))
+    try:
+        return pattern_record(load_valid_pattern(path)), None
+    except PatternError as e:
+        return None, str(e)
 
 
-def folder_summary(folder, limit=None, workers=None) -> dict:
+def folder_summary(folder, limit=None, workers=None) -> tuple[dict, list[str]]:
+    """The statistics of the sound specs of ``folder`` and the errors of the others."""
     import os
     from multiprocessing import get_context
 
@@ -39,10 +45,13 @@ def folder_summary(folder, limit=None, workers=None) -> dict:
     bar = dict(total=len(paths), desc=f"stats {folder}", unit="pattern", leave=False)
     if workers > 1 and len(paths) > 50:
         with get_context("spawn").Pool(workers) as pool:
-            records = list(tqdm(pool.imap(_record, paths, chunksize=32), **bar))
+            results = list(tqdm(pool.imap(_record, paths, chunksize=32), **bar))
     else:
-        records = [_record(p) for p in tqdm(paths, **bar)]
-    return summarize(records)
+        results = [_record(p) for p in tqdm(paths, **bar)]
+    records = [r for r, _ in results if r is not None]
+    if not records:
+        raise SewnbError(f"none of the {len(paths)} specs is valid (first: {results[0][1]})", file=folder)
+    return summarize(records), [e for _, e in results if e is not None]
 
 
 def run(args) -> int:
@@ -51,8 +60,11 @@ def run(args) -> int:
     from ..core.report import emit
     from ..garments.stats import CALIBRATED, compare_rows
 
-    a = folder_summary(args.dir, args.limit, args.workers)
-    b = folder_summary(args.dir2, args.limit, args.workers) if args.dir2 else None
+    a, bad = folder_summary(args.dir, args.limit, args.workers)
+    b = None
+    if args.dir2:
+        b, bad2 = folder_summary(args.dir2, args.limit, args.workers)
+        bad += bad2
     names = (Path(args.dir).name or "dir", Path(args.dir2).name if args.dir2 else "")
     rows = compare_rows(a, b, names=("A:" + names[0], "B:" + names[1]))
     extra = {}
@@ -65,4 +77,6 @@ def run(args) -> int:
     if extra:
         print(f"calibrated metrics ({', '.join(CALIBRATED)}): max |rel gap| = {extra['max_calibrated_gap']:.3f}"
               f" -> {'within' if extra['calibrated_within_25pct'] else 'OUTSIDE'} 25 %")
-    return 0
+    for e in bad:  # counted out of the statistics, named here
+        print(f"invalid, left out: {e}")
+    return 1 if bad else 0
