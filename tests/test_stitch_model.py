@@ -244,3 +244,20 @@ def test_the_shipped_checkpoint_sews_held_out_garments(garments):
     assert all(validate_pattern(q) == [] for q in preds)
     q = stitcher("heuristic")(bare[0])
     assert q.stitches and validate_pattern(q) == []
+
+
+def test_roundtrip_edges_are_decoded_when_no_folder_is_given(tmp_path, garments):
+    """--edges roundtrip without --roundtrip: the panels go through vae_tutorial here, keep their
+    names and placements, and the stitches are scored through the edge map."""
+    import sewnb
+    from sewnb.pattern import save_pattern
+    from sewnb.stitching.evaluate import evaluate_stitch, garments_to_score
+
+    sewnb.setup(0, verbose=False)
+    save_pattern(garments[2], tmp_path / "g2" / "g2_specification.json")
+    ((truth, decoded),) = garments_to_score(tmp_path, "roundtrip", progress=False)
+    assert decoded.panel_order == truth.panel_order and not decoded.stitches
+    for n in truth.panel_order:
+        assert np.allclose(decoded.panels[n].translation, truth.panels[n].translation)
+    res = evaluate_stitch([(truth, decoded)], heuristic=True, progress=False)
+    assert res["rows"][0]["method"] == "heuristic" and 0.0 <= res["rows"][0]["f1"] <= 1.0
