@@ -19,19 +19,35 @@ def _version(pkg: str) -> str:
         return "absent"
 
 
-def _add_vae(p):
+def _add_run_options(p, model: str, minutes: int):
+    """The options every ``train <model>`` has: preset, steps, checkpoint name, resume."""
     # no choices= here: listing the presets would import torch for every command's --help;
     # an unknown preset is a ConfigError from preset_config
-    p.add_argument("--preset", default="tutorial", help="tutorial (CPU, about 20 min) | paper (GPU scale)")
-    p.add_argument("--data", required=True, help="GCD-layout folder of (generated) garments; its train split is used")
+    p.add_argument("--preset", default="tutorial", help=f"tutorial (CPU, about {minutes} min) | paper (GPU scale)")
     p.add_argument("--steps", type=int, default=None, help="override the preset's number of steps")
-    p.add_argument("--out", default=None, help="checkpoint name (default vae_<preset>)")
-    p.add_argument("--eval-limit", type=int, default=400, help="test panels scored after training (0: skip)")
+    p.add_argument("--out", default=None, help=f"checkpoint name (default {model}_<preset>)")
     p.add_argument("--no-resume", action="store_true", help="ignore a resume state from an earlier, killed run")
 
 
-def train_vae_command(args) -> int:
+def _run_dir(name: str, no_resume: bool):
+    """Where the trainer keeps its resume state for checkpoint ``name`` (cleared by ``--no-resume``)."""
     import shutil
+
+    from ..core import config
+
+    run_dir = config.cache_dir() / "runs" / name
+    if no_resume and run_dir.exists():
+        shutil.rmtree(run_dir)
+    return run_dir
+
+
+def _add_vae(p):
+    _add_run_options(p, "vae", 20)
+    p.add_argument("--data", required=True, help="GCD-layout folder of (generated) garments; its train split is used")
+    p.add_argument("--eval-limit", type=int, default=400, help="test panels scored after training (0: skip)")
+
+
+def train_vae_command(args) -> int:
     import time
 
     from ..core import config
@@ -48,9 +64,7 @@ def train_vae_command(args) -> int:
     val_items = vae_train.load_items(val_files)[:64]
     print(f"train vae/{args.preset}: {len(train_items)} train panels from {len(train_files)} garments, "
           f"{len(val_items)} val panels -> checkpoint {name!r}")
-    run_dir = config.cache_dir() / "runs" / name
-    if args.no_resume and run_dir.exists():
-        shutil.rmtree(run_dir)
+    run_dir = _run_dir(name, args.no_resume)
     t0 = time.time()
     model, metrics = vae_train.train_vae(cfg, train_items, val_items, run_dir=run_dir)
     metrics["command"] = command_line()
@@ -80,15 +94,11 @@ def train_vae_command(args) -> int:
 
 
 def _add_flow(p):
-    p.add_argument("--preset", default="tutorial", help="tutorial (CPU, about 15 min) | paper (GPU scale)")
+    _add_run_options(p, "flow", 15)
     p.add_argument("--tokens", required=True, help="token cache (python -m sewnb encode --data DIR --out CACHE)")
-    p.add_argument("--steps", type=int, default=None, help="override the preset's number of steps")
-    p.add_argument("--out", default=None, help="checkpoint name (default flow_<preset>)")
-    p.add_argument("--no-resume", action="store_true", help="ignore a resume state from an earlier, killed run")
 
 
 def train_flow_command(args) -> int:
-    import shutil
     import time
 
     from ..core import config
@@ -102,9 +112,7 @@ def train_flow_command(args) -> int:
     cache = load_token_cache(args.tokens)
     print(f"train flow/{args.preset}: {len(cache.select('train'))} train garments, at most {cache.max_panels} "
           f"panels each -> checkpoint {name!r}")
-    run_dir = config.cache_dir() / "runs" / name
-    if args.no_resume and run_dir.exists():
-        shutil.rmtree(run_dir)
+    run_dir = _run_dir(name, args.no_resume)
     t0 = time.time()
     _, ema, cfg, metrics = flow_train.train_flow(cfg, cache, run_dir=run_dir)
     metrics.update(command=command_line(), tokens=str(args.tokens), data=cache.manifest["data"],
@@ -116,21 +124,17 @@ def train_flow_command(args) -> int:
 
 
 def _add_stitch(p):
-    p.add_argument("--preset", default="tutorial", help="tutorial (CPU, about 15 min) | paper (GPU scale)")
+    _add_run_options(p, "stitch", 15)
     p.add_argument("--data", required=True, help="GCD-layout folder with a split file; its train split is used")
     p.add_argument("--roundtrip", default=None,
                    help="'reconstruct' output of the same folder: its decoded garments add round-trip edges")
     p.add_argument("--extra", action="append", default=[], metavar="DIR",
                    help="another GCD-layout folder whose train split adds true edges (repeatable), e.g. garments "
                         "generated with --random-bodies")
-    p.add_argument("--steps", type=int, default=None, help="override the preset's number of steps")
     p.add_argument("--limit", type=int, default=None, help="at most this many training garments per folder")
-    p.add_argument("--out", default=None, help="checkpoint name (default stitch_<preset>)")
-    p.add_argument("--no-resume", action="store_true", help="ignore a resume state from an earlier, killed run")
 
 
 def train_stitch_command(args) -> int:
-    import shutil
     import time
 
     from ..core import config
@@ -152,9 +156,7 @@ def train_stitch_command(args) -> int:
     print(f"train stitch/{args.preset}: {len(train) - n_rt} true + {n_rt} round-trip garments ({len(args.extra)} "
           f"extra folder(s)), {len(val)} val "
           f"-> checkpoint {name!r}")
-    run_dir = config.cache_dir() / "runs" / name
-    if args.no_resume and run_dir.exists():
-        shutil.rmtree(run_dir)
+    run_dir = _run_dir(name, args.no_resume)
     model, cfg, metrics = stitch_train.train_stitch(cfg, train, val, run_dir=run_dir)
     pairs = garments_to_score(args.data, "true", split="validation", limit=64)
     if args.roundtrip:
