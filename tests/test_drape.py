@@ -149,6 +149,20 @@ def test_measurement_widget_drape_starts_from_the_prewrap():
     assert row["failures"] == [] and np.isfinite(res.x).all()
 
 
+def test_measurement_widget_shows_its_images_in_its_own_output():
+    """Moving a slider re-drapes and redisplays the figure in the widget's Output (the figure is
+    not left to the inline backend, which never redraws an image it has shown)."""
+    import ipywidgets as W
+
+    from sewnb.widgets import drape as dd
+
+    widget, ctrl = dd.measurement_widget(names=("waist", "hips"), resolution=8.0, size=32)
+    assert isinstance(widget.children[-1], W.Output) and ctrl.output is widget.children[-1]
+    shown = ctrl.n_updates
+    widget.children[1].value = 110.0
+    assert ctrl.n_updates == shown + 1 and ctrl.measurements["hips"] == 110.0
+
+
 def test_stitched_pairs_that_close_after_the_closing_phase_are_welded():
     """A one-frame closing phase leaves the skirt's side seams open when welding first runs;
     the seam springs close them later, and ``reweld_every`` welds them then (GarmentCodeData

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..pattern import Edge, Panel, Pattern, Stitch
 from ..sim.body import MEAN_ALL, Body, key_levels
+from .figure import FigureView
 
 
 def demo_skirt(length: float = 45.0, flare: float = 12.0, ease: float = 8.0) -> Pattern:
@@ -56,8 +57,9 @@ def garment_trimesh(gm, x):
     return trimesh.Trimesh(v, f, process=False)
 
 
-class DrapeController:
-    """Re-drapes the pattern when a measurement changes and redraws front/back images."""
+class DrapeController(FigureView):
+    """Re-drapes the pattern when a measurement changes and redraws front/back images (shown
+    through ``output`` once the builder sets it; ``n_updates`` counts the redraws)."""
 
     def __init__(self, pattern, names=("waist", "hips", "height"), resolution: float = 6.0, size: int = 128):
         import matplotlib.pyplot as plt
@@ -72,6 +74,8 @@ class DrapeController:
             ax.axis("off")
         self.text = self.fig.suptitle("")
         self.row = None
+        self.n_updates = 0
+        self.output = None  # an ipywidgets.Output set by measurement_widget
         self.update()
 
     def update(self, **changes):
@@ -86,20 +90,28 @@ class DrapeController:
         status = "ok" if not row["failures"] else ",".join(row["failures"])
         self.text.set_text(" ".join(f"{k}={v:.0f}" for k, v in self.measurements.items()) + f" | {status}")
         self.fig.canvas.draw_idle()
+        self.n_updates += 1
+        self._redraw()
         return row
 
 
 def measurement_widget(pattern=None, names=("waist", "hips"), resolution: float = 6.0, size: int = 128):
     """Sliders for body measurements that re-drape ``pattern`` at a coarse resolution.
 
-    Returns ``(widget, controller)``; ``widget.children`` are the sliders (in ``names`` order)."""
+    Returns ``(widget, controller)``; ``widget.children`` are the sliders (in ``names`` order),
+    then the output that shows the images."""
     import ipywidgets as W
+    import matplotlib.pyplot as plt
 
     ctrl = DrapeController(pattern or demo_skirt(), names, resolution, size)
+    plt.close(ctrl.fig)  # shown through the Output widget only
     sliders = []
     for k in names:
         v = MEAN_ALL[k]
         s = W.FloatSlider(value=v, min=0.8 * v, max=1.2 * v, step=0.02 * v, description=k, continuous_update=False)
         s.observe(lambda ch, k=k: ctrl.update(**{k: ch["new"]}), names="value")
         sliders.append(s)
-    return W.VBox(sliders), ctrl
+    out = W.Output()
+    ctrl.output = out
+    ctrl._redraw()
+    return W.VBox([*sliders, out]), ctrl
