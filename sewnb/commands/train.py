@@ -161,8 +161,7 @@ def train_stitch_command(args) -> int:
     pairs = garments_to_score(args.data, "true", split="validation", limit=64)
     if args.roundtrip:
         have = set(specs_by_id(args.roundtrip))
-        pairs += [p for p in garments_to_score(args.data, "roundtrip", args.roundtrip, split="validation", limit=64,
-                                               only=have)]
+        pairs += garments_to_score(args.data, "roundtrip", args.roundtrip, split="validation", limit=64, only=have)
     best, grid = tune_thresholds(model, pairs, cfg["data"]["n_points"])
     cfg["predict"].update(best)
     metrics["thresholds"] = {"chosen": best, "grid": grid, "n_val_garments": len(pairs)}

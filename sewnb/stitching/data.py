@@ -203,6 +203,7 @@ def load_edge_garments(data_dir, split: str, roundtrip_dir=None, limit: int | No
     from tqdm.auto import tqdm
 
     from ..learn.data import GCDDataset
+    from ..pattern import load_pattern
     from ..pattern.folders import specs_by_id
 
     ds = GCDDataset(data_dir, split=split)
@@ -213,8 +214,6 @@ def load_edge_garments(data_dir, split: str, roundtrip_dir=None, limit: int | No
         truth = ds.load(sid)
         out.append(edge_garment(truth))
         if sid in decoded:
-            from ..pattern import load_pattern
-
             dec = load_pattern(decoded[sid])
             dec.name = f"{sid}@roundtrip"
             out.append(edge_garment(dec, truth))

@@ -32,6 +32,13 @@ def stitch_valid(pattern) -> bool:
     return not stitch_problems(pattern)
 
 
+def without_stitches(pattern):
+    """A copy of ``pattern`` with no stitches: what the predictors are given."""
+    bare = pattern.copy()
+    bare.stitches = []
+    return bare
+
+
 def score_prediction(pred, truth) -> dict:
     """Scores of one predicted pattern against its ground truth (module docstring)."""
     from .edges import map_edges
@@ -110,8 +117,7 @@ def evaluate_stitch(pairs, model=None, predict_cfg=None, heuristic: bool = True,
             save_pattern(pattern, Path(write_dir) / kind / truth.name / f"{truth.name}_specification.json")
 
     for truth, inp in tqdm(pairs, desc="stitch", unit="garment", disable=not progress):
-        bare = inp.copy()
-        bare.stitches = []
+        bare = without_stitches(inp)
         write("true", truth)
         for m, fn in methods.items():
             t0 = time.perf_counter()
@@ -134,8 +140,7 @@ def tune_thresholds(model, pairs, n_points: int = 16, sew_grid=(0.3, 0.5, 0.7), 
 
     probs = []
     for truth, inp in tqdm(pairs, desc="thresholds", unit="garment", disable=not progress):
-        bare = inp.copy()
-        bare.stitches = []
+        bare = without_stitches(inp)
         probs.append((truth, bare, *stitch_probabilities(model, bare, n_points)))
     rows = []
     for s in sew_grid:

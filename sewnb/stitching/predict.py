@@ -68,10 +68,15 @@ def stitch_probabilities(model, pattern, n_points: int = 16) -> tuple[EdgeSet, n
     return es, torch.sigmoid(sew[0]).numpy().astype(np.float64), p.numpy().astype(np.float64)
 
 
+def candidates(sew, pair, cfg: PredictConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Step 1: the sewn edges ``(E,)`` and the candidate pairs among them ``(E, E)`` (both orders)."""
+    sewn = sew >= cfg.sew_threshold
+    return sewn, (pair >= cfg.pair_threshold) & sewn[:, None] & sewn[None, :]
+
+
 def one_to_many(es: EdgeSet, sew, pair, cfg: PredictConfig) -> list[tuple[int, list[int]]]:
     """Rows ``(i, [j, ...])`` of the one-to-many matches of step 2 (module docstring)."""
-    sewn = sew >= cfg.sew_threshold
-    cand = (pair >= cfg.pair_threshold) & sewn[:, None] & sewn[None, :]
+    sewn, cand = candidates(sew, pair, cfg)
     best = pair.argmax(1) if len(pair) else np.zeros(0, int)
     used: set[int] = set()
     out = []
@@ -89,19 +94,18 @@ def one_to_many(es: EdgeSet, sew, pair, cfg: PredictConfig) -> list[tuple[int, l
 
 
 def match_pairs(sew, pair, cfg: PredictConfig, exclude=()) -> list[tuple[int, int]]:
-    """Step 3: a maximum-weight one-to-one matching of the candidate pairs not touching ``exclude``."""
-    import networkx as nx
+    """Step 3: a maximum-weight one-to-one matching of the candidate pairs not touching ``exclude``
+    (the baseline's matching, :func:`sewnb.stitching.heuristic.optimal_assign`, with the log-odds
+    as weights: its cost is their negative and its threshold 0)."""
+    from .heuristic import PairCandidates, optimal_assign
 
-    sewn = sew >= cfg.sew_threshold
-    skip = set(exclude)
-    g = nx.Graph()
-    ii, jj = np.nonzero(np.triu(pair >= cfg.pair_threshold, 1) & sewn[:, None] & sewn[None, :])
-    for i, j in zip(ii.tolist(), jj.tolist()):
-        if i in skip or j in skip:
-            continue
-        p = min(float(pair[i, j]), 1.0 - 1e-6)
-        g.add_edge(i, j, weight=np.log(p / (1.0 - p)) + 1e-6)
-    return sorted(tuple(sorted(e)) for e in nx.max_weight_matching(g))
+    _, cand = candidates(sew, pair, cfg)
+    keep = np.ones(len(sew), bool)
+    keep[list(exclude)] = False
+    ii, jj = np.nonzero(np.triu(cand, 1) & keep[:, None] & keep[None, :])
+    p = np.minimum(pair[ii, jj], 1.0 - 1e-6)
+    rows = optimal_assign(PairCandidates(ii, jj, np.zeros(len(ii), bool), -np.log(p / (1.0 - p))), 0.0)
+    return [(int(ii[r]), int(jj[r])) for r in rows]
 
 
 def right_wrong(es: EdgeSet, i: int, j: int) -> bool:
