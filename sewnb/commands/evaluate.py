@@ -158,10 +158,50 @@ def evaluate_stitch_command(args) -> int:
     return 0
 
 
+def _add_complete(p):
+    p.add_argument("--data", required=True, help="GCD-layout folder with train and test splits (the flow's data)")
+    p.add_argument("--checkpoint", default="flow_tutorial")
+    p.add_argument("--stitch", default="stitch_tutorial", help="stitch checkpoint, or 'heuristic'")
+    p.add_argument("--n", type=int, default=30, help="test garments (the first N of the test split)")
+    p.add_argument("--m", default="1,2,3,4,6,8", help="numbers of given panels, comma-separated")
+    p.add_argument("--n-train", type=int, default=1000, help="training garments the retrieval baseline searches")
+    p.add_argument("--count", default="residual", help="panel-count rule: residual | prior")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--write", default=None, help="write every method's garments as GCD-layout folders DIR/<method>/")
+    p.add_argument("--dsr", default=None,
+                   help="folder of 'python -m sewnb drape --rows' results per method (DIR/<method>/): adds DSR")
+    add_json_option(p)
+
+
+def evaluate_complete_command(args) -> int:
+    import os
+
+    from ..completion.evaluate import evaluate_complete
+    from ..completion.guide import GuideConfig
+    from ..core import config
+    from ..core.report import emit
+    from ..flow.generate import load_flow
+
+    config.setup(args.seed)
+    bundle = load_flow(args.checkpoint, stitch=args.stitch)
+    ms = tuple(int(m) for m in args.m.split(","))
+    res = evaluate_complete(bundle, args.data, args.n, ms, args.seed, args.n_train, GuideConfig(count=args.count),
+                            write=args.write, dsr_rows=args.dsr)
+    load = os.getloadavg()[0]
+    rows = [{"group": f"m={r['m']} {r['method']}", **{k: v for k, v in r.items() if k not in ("m", "method")}}
+            for r in res["rows"]]
+    emit(rows, f"completion on {args.n} test garments of {args.data} (m = {args.m}; load {load:.2f})", args.json,
+         key="group", extra={"checkpoint": args.checkpoint, "data": str(args.data), "load": load,
+                          "command": command_line(), **{f"settings/{k}": v for k, v in res["settings"].items()},
+                          "records": res["records"]})
+    return 0
+
+
 MODELS = {"vae": (_add_vae, evaluate_vae_command), "flow": (_add_flow, evaluate_flow_command),
-          "stitch": (_add_stitch, evaluate_stitch_command)}
+          "stitch": (_add_stitch, evaluate_stitch_command), "complete": (_add_complete, evaluate_complete_command)}
 
 
 def register(sub):
-    p = sub.add_parser("evaluate", help="evaluate a stored model (vae, flow, stitch) on a GCD-layout folder")
+    p = sub.add_parser("evaluate", help="evaluate a model (vae, flow, stitch) or an application (complete) "
+                                        "on a GCD-layout folder")
     add_model_subcommands(p, MODELS, "evaluate")
