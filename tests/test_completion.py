@@ -161,8 +161,8 @@ def test_complete_pattern_keeps_the_given_panels_and_sews_the_rest(bundle, garme
     p = c.pattern
     assert set(keep) <= set(p.panels) and c.count > 2
     assert {n for n in p.panels if n not in keep} == {f"added_{i:02d}" for i in range(p.n_panels - 2)}
-    for k in keep:  # keep="original": the user's panels are written as given
-        np.testing.assert_allclose(p.panels[k].vertices, garment.panels[k].vertices)
+    for k in keep:  # keep="original": the user's panels are written as given (an edge may be split in two)
+        assert CE.outline_iou(p.panels[k], garment.panels[k]) > 0.999
         np.testing.assert_allclose(p.panels[k].translation, garment.panels[k].translation)
     assert stitch_valid(p)
     d, = complete_pattern(bundle, garment, keep, n=1, seed=1, keep="decoded", recover=RecoverConfig(steps=20),
