@@ -2,7 +2,7 @@
 
     SEWNB_THREADS=1 .venv/bin/python benchmarks/bench_drape.py [--json FILE] [--garment SPEC]
 
-Targets (issue 5): render <= 0.5 s, typical 10-panel drape <= 20 s on the 2-core machine,
+Targets: render <= 0.5 s, typical 10-panel drape <= 20 s on the 2-core machine,
 body surface within 2 cm of GarmentCode's mean_all on the torso.
 """
 from __future__ import annotations

@@ -19,7 +19,7 @@ measured runs that way). ``--baseline F`` (repeatable like ``--json``) compares 
 one of the same samples, garment by garment: per family, how many succeed in both, only in the run
 (gained) or only in the baseline (lost), and the two-sided exact McNemar p-value (a sign test on the
 gained and lost). A drape is chaotic: a 1e-6 change of gravity flipped 4 of 60 GCD garments (2 each
-way; session 13), so a change is evidence only where its gains and losses are lopsided, not where
+way; benchmarks/RESULTS.md, "Drape"), so a change is evidence only where its gains and losses are lopsided, not where
 the totals differ by a few.
 """
 from __future__ import annotations

@@ -3,7 +3,7 @@ length-ratio violations, stitch-orientation and loop-direction problems.
 
     .venv/bin/python benchmarks/bench_generate.py --n 1000 --workers 2 [--json FILE]
 
-Target (issue 3): 1,000 garments in < 60 s on the 2-core machine, 0 invalid, 0 violations.
+Target: 1,000 garments in < 60 s on the 2-core machine, 0 invalid, 0 violations.
 """
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_patterns.py [FOLDER ...] [--json FILE]
 
-Without folders it reads shared/data/gcd_samples (357 GCD specs). Target (issue 3): loading
+Without folders it reads shared/data/gcd_samples (357 GCD specs). Target: loading
 all of them in < 5 s on one core of the 2-core machine.
 """
 from __future__ import annotations

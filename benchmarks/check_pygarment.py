@@ -1,6 +1,6 @@
 """Does GarmentCode's own reader (pygarment 2.0.2) agree with specs written by sewnb?
 
-Run with sewnb's venv; pygarment lives in a THROWAWAY venv outside the repo (sewnb never
+Run with sewnb's venv; pygarment lives in a separate venv outside the repo (sewnb never
 imports it)::
 
     python3 -m venv /tmp/pyg

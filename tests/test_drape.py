@@ -504,7 +504,7 @@ def baked_grid(fn, lo=(-30.0, 80.0, -30.0), hi=(30.0, 150.0, 30.0), h=1.0):
 def test_resting_vertices_slide_instead_of_sticking():
     """A vertex resting at the contact offset and pulled into the body slides along it when
     ``ccd_margin`` > 0; the crossing rewind (meant for vertices arriving from afar, so they
-    cannot tunnel through a limb) used to send it back to where it started, pinning it."""
+    cannot tunnel through a limb) must not send it back to where it started, pinning it."""
     gm = hanging_square()
     grid = baked_grid(lambda p: p[:, 1] - 100.0)  # the half-space y < 100
     eps = config.DrapeConfig().thickness

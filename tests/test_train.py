@@ -32,8 +32,8 @@ def run_worker(tmp_path, name, *extra, nproc=1, check=True):
                str(WORKER), str(out), str(run_dir), *extra]
     r = subprocess.run(cmd, env=_env(), capture_output=True, text=True, timeout=240)
     if nproc > 1 and r.returncode != 0 and "terminate called without an active exception" in r.stderr:
-        # a rank aborted in a C++ thread (SIGABRT) while torchrun tore the gloo group down: seen once in
-        # a fresh-clone CI run (session 16), never in 4 local repeats; one fresh re-run, which must pass
+        # a rank can abort in a C++ thread (SIGABRT) while torchrun tears the gloo group down (rare, seen
+        # in a fresh-clone CI run): one fresh re-run, which must pass
         shutil.rmtree(run_dir, ignore_errors=True)
         out.unlink(missing_ok=True)
         r = subprocess.run(cmd, env=_env(), capture_output=True, text=True, timeout=240)

@@ -7,7 +7,7 @@ later run with the same configuration, body, drape code and ``--out`` reuses tho
 again (``--no-resume``: drape everything), so a killed run of hundreds of garments goes on where
 it stopped, and two processes can share a folder's samples. ``--rows DIR`` keeps those rows in a
 folder of their own (without ``--out``, no meshes are written): small files that can be kept with
-the repository (``benchmarks/results/``), so that a later session resumes a run of hours, or pairs
+the repository (``benchmarks/results/``), so that a later run resumes a run of hours, or pairs
 its own run with them (``benchmarks/bench_dsr.py --baseline``), without draping them again."""
 from __future__ import annotations
 

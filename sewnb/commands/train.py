@@ -78,7 +78,7 @@ def train_vae_command(args) -> int:
     metrics["n_train_garments"] = len(train_files)
     metrics["threads"] = env.threads
     # the generator's output depends on these too: the same `generate` command in a rebuilt
-    # environment wrote a different folder than the one vae_tutorial was trained on (README)
+    # environment wrote a different folder than the one vae_tutorial was trained on (benchmarks/RESULTS.md)
     metrics["versions"] = {**env.versions, "scipy": _version("scipy"), "shapely": _version("shapely")}
     metrics["device"] = "cpu"
     if args.eval_limit:

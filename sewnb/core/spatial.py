@@ -4,9 +4,8 @@ scipy 1.17's ``cKDTree`` *build* (balanced, median splits) segfaults on some inp
 CPU flushes denormals to zero (FTZ/DAZ, which :func:`sewnb.setup` turns on for Softplus(β=100)
 speed): e.g. 160 points resampled on the outline of a square. Queries on a built tree are fine.
 :func:`kdtree` builds with denormals kept, then restores the setting it found (whoever set it:
-:func:`sewnb.setup` or the user). Restoring only what ``setup`` had asked for once left a process that
-called ``torch.set_flush_denormal(True)`` itself with denormals on after its first k-d tree, and a
-training step ~2x slower (a throwaway timing of a tutorial-preset VAE step, session 19: 3.8 s against 1.8 s).
+:func:`sewnb.setup` or the user): a process left with denormals on trains a Softplus network about
+2x slower.
 """
 from __future__ import annotations
 

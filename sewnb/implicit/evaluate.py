@@ -18,12 +18,10 @@ import torch
 
 from ..pattern import metrics as M
 
-# endpoint thresholds for *learned* fields (their d_p cone tips are rounded), chosen with
-# ``benchmarks/tune_vae_mesher.py --data .cache/garments_600_seed1 --n 64`` on 64 panels of the generated
-# validation split (never test, never real GCD) for the shipped 4,000-step checkpoint: edge-count accuracy
-# 0.531 (6 descent steps, converge_tol 0.03, eps 0.05, no ridge merge) vs 0.391 with the thresholds chosen
-# for the earlier checkpoint (converge_tol 0.05, ridge merge 0.01); a tighter convergence test wins for
-# this checkpoint and the ridge merge no longer helps (0.453-0.484 with it at converge_tol 0.03).
+# endpoint thresholds for *learned* fields (their d_p cone tips are rounded), chosen for the shipped
+# checkpoint on 64 panels of the generated validation split (never test, never real GCD) by
+# ``benchmarks/tune_vae_mesher.py --data .cache/garments_600_seed1 --n 64``; the scores of the
+# alternatives (looser convergence, ridge merge) are in benchmarks/RESULTS.md, "Meshing".
 MESH_DEFAULTS = dict(resolution=128, eps=0.05, converge_tol=0.03, cluster_eps=0.04, n_descent=6, ridge_tol=None)
 
 # a vertex where the outline turns by less than this (degrees) is "smooth": a collinear split or a

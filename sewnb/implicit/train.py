@@ -34,25 +34,17 @@ from .fields import Outline
 
 # ----------------------------------------------------------------------------- presets
 _TUTORIAL = {
-    # n_freq 5 (top band 16 pi; was 6, 32 pi): 1,000 steps each, 64 val panels of the pre-fix data (the
-    # script that became benchmarks/compare_vae_configs.py): edge-count acc 0.36 vs 0.27, endpoint 2.3 vs
-    # 2.5 cm, IoU 0.868 vs 0.870, val loss 0.075 vs 0.078. With 32 pi the decoded d_c of panels the
-    # decoder cannot fit ripples around zero with a 1/16 period (comb-shaped zero levels). n_freq 4 does not
-    # remove the combs that remain (session 16, compare_vae_configs.py --n 128, 1,000 steps): median length
-    # ratio 1.37 vs 1.28, edge-count acc 0.328 vs 0.359, IoU 0.859 both.
+    # n_freq 5 (top band 16 pi): 6 octaves make the decoded d_c ripple around zero (comb-shaped outlines)
+    # and count fewer edges right; 4 ripple more. Evidence: benchmarks/RESULTS.md, "Panel VAE".
     "model": VAEConfig(z_dim=32, enc_channels=(32, 64, 128), enc_k=16, enc_stride=4, enc_blocks=1,
                        dec_hidden=128, dec_layers=4, n_freq=5, act="softplus").to_dict(),
-    # lr 3e-3 (was 1e-3): after 300 steps val loss 0.126 vs 0.146, val IoU 0.69 vs 0.60 (64 val panels)
+    # lr 3e-3: lower val loss and higher val IoU after 300 steps than 1e-3 (benchmarks/RESULTS.md)
     "train": dict(steps=1000, batch_size=32, lr=3e-3, weight_decay=0.0, lr_schedule="cosine", warmup=50,
                   grad_clip=1.0, val_every=250, ckpt_every=250, log_every=25, seed=0),
     "loss": dict(lambda_grad=0.1, lambda_kl=1e-5, udf_trunc=0.3, n_eik=256),
-    # pool 8: epochs reuse the query sets of epoch e mod 8 (see PanelFieldDataset); n_boundary 128
-    # instead of 256 was 18 % faster per step but worse per step (val 0.148 vs 0.146 after 300).
-    # per_edge 0 (uniform boundary points): the shipped 4,000-step run repeated with per_edge 0.5 scored
-    # IoU 0.898, edge-count acc 0.352, endpoint 1.35 cm on 128 val panels (benchmarks/tune_vae_mesher.py
-    # --n 128) vs 0.899 / 0.398 / 1.49 cm for the shipped checkpoint: better endpoints, fewer exact counts
-    # per_edge 1.0, 1,000 steps (benchmarks/compare_vae_configs.py --n 128): edge-count acc 0.125 vs 0.359, IoU
-    # 0.847 vs 0.859; no better on panels with smooth vertices (0.023 vs 0.182), so uniform points stay
+    # pool 8: epochs reuse the query sets of epoch e mod 8 (see PanelFieldDataset). n_boundary 256: 128 is
+    # faster per step but learns less per step. per_edge 0 (uniform boundary points, as in the paper): a
+    # per-edge share gives better endpoints but fewer exact edge counts (benchmarks/RESULTS.md, "Panel VAE").
     "sampling": dict(n_boundary=256, n_query=1024, uniform=0.2, near_boundary=0.55, near_endpoint=0.25,
                      sigma_boundary=[0.01, 0.08], sigma_endpoint=0.03, max_segment=0.01, pool=8),
 }
@@ -72,12 +64,10 @@ _PAPER = {  # the paper gives no sizes; these follow DeepSDF/ISP-scale decoders 
 }
 PRESETS = {"tutorial": _TUTORIAL, "paper": _PAPER}
 
-# The shipped ``vae_tutorial`` checkpoint is a longer run of the tutorial preset (issue 4 allows up to
-# 2 h on the 2-core machine): ``python -m sewnb generate --n 600 --seed 1 --out DIR`` then
+# The shipped ``vae_tutorial`` checkpoint is a longer run of the tutorial preset, sized to about an hour
+# on 2 CPU cores: ``python -m sewnb generate --n 600 --seed 1 --out DIR`` then
 # ``python -m sewnb train vae --preset tutorial --steps 4000 --data DIR --out vae_tutorial``.
 # Its config is ``preset_config("tutorial", steps=SHIPPED_STEPS)``; its metrics.json has the wall time.
-# 4,000 steps (the earlier 6,000-step checkpoint was trained on data generated before the generator's
-# skirt/neckline fixes, see ``sewnb.pattern.folders.fingerprint``): what fit the session's CPU beside other work.
 SHIPPED_STEPS = 4000
 
 

@@ -5,11 +5,11 @@
   ``enc_udf`` each point also carries its d_p, see below), a linear head to
   ``mu`` and ``logvar``. ``logvar`` starts at ``logvar_offset`` (-8): with log sigma^2 = 0 at
   initialisation the sampled z is pure N(0, 1) noise and Adam needs thousands of steps to
-  shrink it, so the decoder first learns to ignore z (measured: sdf L1 0.062 after 250 steps).
+  shrink it, so the decoder first learns to ignore z.
 * Decoder: an MLP ``f(x, z)`` (Eq. 1). The query ``x`` enters through Fourier features
   ``[x, sin(2^l pi x), cos(2^l pi x)]_{l<L}`` (sharp corners need high frequencies); the latent
   ``z`` conditions **every** hidden layer by FiLM, ``h <- act(W h * (1 + g_l(z)) + b_l(z))``
-  (a naive decoder that sees z only at its input underfits, see issue 4). The activation is
+  (a decoder that sees z only at its input underfits). The activation is
   ``Softplus(beta=100)`` by default (a smooth ReLU: the eikonal term of Eq. 3-4 needs second
   derivatives; this is the IGR/DeepSDF choice), or ``SiLU``.
   The two outputs are the signed distance to the boundary ``d_c`` and the (truncated)
@@ -20,10 +20,8 @@ show a vertex where the outline runs straight or smoothly through it (a collinea
 tangent-continuous curves), yet d_p must have a zero there. With ``enc_udf`` every boundary point
 is ``(x, y, d_p(x, y))``, the truncated distance to the nearest endpoint, so the encoder sees where
 every endpoint is. The encoder only ever encodes true panels (training data, completion targets),
-so the extra input is always available. Measured (``benchmarks/compare_vae_configs.py``, 1,000 steps,
-128 validation panels, session 19): edge-count accuracy 0.242 against 0.266 without it, endpoint
-error 2.04 against 2.88 cm, the same IoU and val loss. The decoder, not the encoder, limits the
-endpoints, so it stays off.
+so the extra input is always available. It is off because it does not raise the edge-count
+accuracy: the decoder, not the encoder, limits the endpoints (``benchmarks/RESULTS.md``, "Panel VAE").
 
 The model is built from a plain dict (``VAEConfig.to_dict()``) so :mod:`sewnb.learn.checkpoints`
 can rebuild it from ``config.json``.

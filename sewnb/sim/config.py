@@ -13,7 +13,7 @@ from .placement import WrapConfig
 @dataclass
 class DrapeConfig:
     """Every setting of a drape (cm, g, s). The measured effect of the non-obvious defaults, and of
-    the values tried against them, is recorded in ``benchmarks/DRAPE_LOG.md``."""
+    the values tried against them, is recorded in ``benchmarks/RESULTS.md`` ("Drape")."""
 
     resolution: float = 2.0    # cm, panel triangulation
     density: float = 0.02      # g / cm^2 (200 g/m^2)

@@ -5,11 +5,11 @@ the run crashes, it is not static after its frame budget (static: < 1.5 % of ver
 than 0.03 cm per frame), more than 35 cloth edges cross the body, or more than 300 cloth edges
 pierce non-adjacent cloth triangles - counts at its ~1 cm triangulation. Both counts are of edges
 cut by a curve (where the cloth meets the body surface, or another sheet of cloth): a curve of length
-L cuts about ``L / h`` edges of a mesh of resolution h, so the thresholds here are ``35 (1 cm / h)`` and
-``300 (1 cm / h)`` (sessions 3-8 scaled them by ``(1 cm / h)^2``, as if the counts were areas: 8.75
-instead of 17.5 body edges at 2 cm; ``test_crossing_counts_scale_with_one_over_the_resolution``
-measures the law). As in GarmentCodeData's ray test, an edge crosses the body when it runs from
-outside to inside or through it; an edge wholly inside is not counted (the edges around it are). A
+L cuts about ``L / h`` edges of a mesh of resolution h, so the thresholds here are ``35 (1 cm / h)``
+and ``300 (1 cm / h)``, not ``(1 cm / h)^2`` (the counts are lengths, not areas: 17.5 body edges at
+2 cm; ``test_crossing_counts_scale_with_one_over_the_resolution`` measures the law). As in
+GarmentCodeData's ray test, an edge crosses the body when it runs from outside to inside or through
+it; an edge wholly inside is not counted (the edges around it are). A
 point counts as inside the body below ``max(0.1, h^2 / 40)`` cm (the sag of an
 h-cm chord on a 5 cm limb). sewnb adds ``seams_open`` (a seam gap above 1 cm after the solve: the drape welds
 stitched vertex pairs only once they are within ``DrapeConfig.weld_distance``, every other seam

@@ -1,8 +1,8 @@
 """The notebook map and the pipeline figure of the tour.
 
 ``NOTEBOOKS`` is the single list of the tutorial's notebooks (number, slug, title, paper section).
-Numbers are contiguous; an entry whose file does not exist yet is *planned* (a later issue writes
-it). The hygiene test checks every file in ``notebooks/`` against this list.
+Numbers are contiguous; an entry whose file does not exist yet is *planned*.
+The hygiene test checks every file in ``notebooks/`` against this list.
 """
 from __future__ import annotations
 
