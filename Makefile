@@ -41,7 +41,7 @@ test-unit: $(STAMP)
 
 # pytest exits 5 when it collects nothing (no notebooks yet): that is not a failure here.
 test-notebooks: $(STAMP)
-	SEWNB_MODE=quick $(BIN)/python -m pytest -q -p no:cacheprovider --nbval-lax --nbval-current-env \
+	SEWNB_MODE=quick SEWNB_SOLUTIONS=1 $(BIN)/python -m pytest -q -p no:cacheprovider --nbval-lax --nbval-current-env \
 		--nbval-cell-timeout=$(NBTIMEOUT) notebooks/ ; rc=$$?; [ $$rc -eq 0 ] || [ $$rc -eq 5 ] || exit $$rc
 
 ## make lab: JupyterLab on notebooks/
