@@ -96,6 +96,44 @@ CELLS = [
     (2) Why does the pattern need a separate field $d_p$ for vertices, when $d_c$ already describes
     the outline?
     """),
+    md("""
+    ## Exercises
+
+    Each exercise gives you its data with `exercises.given(id)`. Replace `None` with your answer, run
+    the cell, then run the check below it: it says *right*, or what to look at, without giving the
+    answer away. `exercises.solution(id)` shows a reference answer once you are done. Every notebook
+    ends with exercises like these.
+
+    **Exercise 00.1 · A garment in numbers.** `pattern` is one of the shipped garments (a
+    `sewnb.pattern.Pattern`). Count its panels, the edges of all its panels together, and its
+    stitches. `pattern.panels` maps names to panels, a panel has `n_edges`, and `pattern.stitches`
+    is a list.
+    """),
+    code("""
+    from sewnb import exercises
+
+    pattern = exercises.given("00.1")["pattern"]
+    answer = None  # your code: a tuple (panels, edges, stitches) of whole numbers
+    answer = exercises.fill("00.1", answer)
+    """),
+    code("""
+    exercises.check("00.1", answer)
+    """),
+    md("""
+    **Exercise 00.2 · Where a panel point sits.** A panel lies in the plane z = 0 of its own frame;
+    its placement takes a point $(x, y)$ to the world as $R\,[x, y, 0]^\top + T$. For a sleeve's
+    rotation matrix `R` (3 × 3), its translation `T` (cm) and one of its vertices `p`, compute the
+    world point.
+    """),
+    code("""
+    g = exercises.given("00.2")
+    R, T, p = g["R"], g["T"], g["p"]
+    answer = None  # your code: an array (3,), the world point in cm
+    answer = exercises.fill("00.2", answer)
+    """),
+    code("""
+    exercises.check("00.2", answer)
+    """),
 ]
 
 if __name__ == "__main__":

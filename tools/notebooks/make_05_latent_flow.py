@@ -257,28 +257,56 @@ CELLS = [
     * **Scale.** The paper trains on GarmentCodeData (~115,000 garments) with a large DiT on GPUs;
       the tutorial preset (1.9 M parameters) trains in about 20 minutes on two CPU cores. The
       `paper` preset is sized for a GPU.
+    """),
+    md("""
+    ## Exercises
 
-    ## Exercise
+    Each exercise gives you its data with `exercises.given(id)`. Replace `None` with your answer, run
+    the cell, then run the check below it: it says *right*, or what to look at, without giving the
+    answer away. `exercises.solution(id)` shows a reference answer once you are done. Write your own
+    code, not calls to `sewnb.flow.path`.
 
-    The OT path's velocity target is $\\mathbf x_1 - \\mathbf x_0$, and the clean estimate with the
-    *true* velocity recovers $\\mathbf x_1$ exactly at every $t$. Compute both for the tensors below
-    with your own code (not `sewnb.flow.path`), then run the check.
+    **Exercise 05.1 · The path and its target.** For the noise `x0`, the data `x1` (5 × 3 tensors)
+    and the time `t`, compute the point $\mathbf x_t$ on the straight path and the velocity target.
     """),
     code("""
-    g = torch.Generator().manual_seed(7)
-    x0, x1, t = torch.randn(5, 3, generator=g), torch.randn(5, 3, generator=g), 0.35
+    from sewnb import exercises
 
-    # your code (one solution is filled in: replace it with yours): the point on the path, the
-    # velocity target, and the clean estimate from that velocity
-    x_t = (1 - t) * x0 + t * x1
-    v_target = x1 - x0
-    x1_hat = x_t + (1 - t) * v_target
-
-    # self-check
-    assert torch.allclose(x_t, path.interpolate(x0, x1, t)), "x_t is off the straight line"
-    assert torch.allclose(v_target, path.target_velocity(x0, x1)), "wrong velocity target"
-    assert torch.allclose(x1_hat, x1, atol=1e-6), "the clean estimate with the true velocity must be x1"
-    print("self-check passed")
+    g = exercises.given("05.1")
+    x0, x1, t = g["x0"], g["x1"], g["t"]
+    answer = None  # your code: a tuple (x_t, v_target) of two (5, 3) tensors
+    answer = exercises.fill("05.1", answer)
+    """),
+    code("""
+    exercises.check("05.1", answer)
+    """),
+    md("""
+    **Exercise 05.2 · The clean estimate.** A model returned the velocity `u` at the state `x_t` and
+    time `t`. Where would the sample land at $t = 1$ if the velocity stayed what it is now? Compute
+    $\hat{\mathbf x}_1$.
+    """),
+    code("""
+    g = exercises.given("05.2")
+    x_t, u, t = g["x_t"], g["u"], g["t"]
+    answer = None  # your code: a (5, 3) tensor
+    answer = exercises.fill("05.2", answer)
+    """),
+    code("""
+    exercises.check("05.2", answer)
+    """),
+    md("""
+    **Exercise 05.3 · One Euler step.** Sampling integrates $\dot{\mathbf x} = u(\mathbf x, t)$ from
+    $t = 0$ to 1 in `steps` equal steps. Take the first Euler step from the noise `x0` (4 × 2) with
+    the velocity field `velocity(x, t)`, a function you can call.
+    """),
+    code("""
+    g = exercises.given("05.3")
+    x0, steps, velocity = g["x0"], g["steps"], g["velocity"]
+    answer = None  # your code: a (4, 2) tensor, the state after one step
+    answer = exercises.fill("05.3", answer)
+    """),
+    code("""
+    exercises.check("05.3", answer)
     """),
 ]
 

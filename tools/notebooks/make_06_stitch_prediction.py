@@ -317,31 +317,42 @@ CELLS = [
       one-to-many matches the model finds are cut at the partners' length fractions.
     * **Scale.** The paper trains on GarmentCodeData with larger networks on GPUs; the tutorial
       preset trains in about 15 minutes on a laptop CPU. The `paper` preset is sized for a GPU.
+    """),
+    md("""
+    ## Exercises
 
-    ## Exercise
+    Each exercise gives you its data with `exercises.given(id)`. Replace `None` with your answer, run
+    the cell, then run the check below it: it says *right*, or what to look at, without giving the
+    answer away. `exercises.solution(id)` shows a reference answer once you are done.
 
-    Precision counts the predicted stitches that are true pairs (in either order), recall the true
-    pairs that were predicted. Compute both and F1 for the prediction below with your own code (not
-    `stitch_scores`), then run the check.
+    **Exercise 06.1 · Precision and recall.** Precision is the share of the predicted stitches that
+    are true pairs, recall the share of the true pairs that were predicted; a stitch sews two edges
+    in either order. Compute both and F1 for `pred` against `truth` (lists of `Stitch`, each with
+    its two edges in `sides`), with your own code, not `stitch_scores`.
     """),
     code("""
-    from sewnb.pattern import Stitch
-    truth = [Stitch(("a", 0), ("b", 2)), Stitch(("a", 1), ("c", 3)), Stitch(("b", 1), ("c", 0))]
-    pred = [Stitch(("b", 2), ("a", 0)), Stitch(("a", 1), ("c", 2)), Stitch(("b", 1), ("c", 0)), Stitch(("a", 3), ("b", 0))]
+    from sewnb import exercises
 
-    # your code (one solution is filled in: replace it with yours)
-    true_pairs = {frozenset(st.sides) for st in truth}
-    hits = [frozenset(st.sides) in true_pairs for st in pred]
-    precision = sum(hits) / len(pred)
-    recall = len({frozenset(st.sides) for st in pred} & true_pairs) / len(true_pairs)
-    f1 = 2 * precision * recall / (precision + recall)
-
-    # self-check
-    ref = stitch_scores(pred, truth)
-    assert np.isclose(precision, ref["precision"]), "precision: correct predicted stitches / predicted stitches"
-    assert np.isclose(recall, ref["recall"]), "recall: true pairs found / true pairs"
-    assert np.isclose(f1, ref["f1"]), "F1 is the harmonic mean of the two"
-    print("self-check passed")
+    g = exercises.given("06.1")
+    truth, pred = g["truth"], g["pred"]
+    answer = None  # your code: a tuple (precision, recall, f1) of numbers
+    answer = exercises.fill("06.1", answer)
+    """),
+    code("""
+    exercises.check("06.1", answer)
+    """),
+    md("""
+    **Exercise 06.2 · The pair probability.** `logits` is the 5 × 5 matrix $\ell$ the model would
+    return for a garment of five edges. Compute the symmetric pair probabilities $P$ that the
+    post-processing reads (see the Theory), where an edge is never its own partner.
+    """),
+    code("""
+    logits = exercises.given("06.2")["logits"]
+    answer = None  # your code: an array (5, 5)
+    answer = exercises.fill("06.2", answer)
+    """),
+    code("""
+    exercises.check("06.2", answer)
     """),
 ]
 
