@@ -21,8 +21,8 @@ panel-count distribution of the training garments (stored with the flow checkpoi
 that many slots are real, the model attends only over them (an attention mask) and their
 ``exist`` is +1. The channel stays in the token so that a token set alone says which slots hold
 panels (:func:`unpack` keeps the slots with ``exist > threshold``). Generating the count through
-``exist`` as well, with every slot in attention, was tried and rejected: samples had about three
-times too many panels (README, measured results).
+``exist`` as well, with every slot in attention, gives samples with about three times too many
+panels (benchmarks/RESULTS.md, "Latent flow").
 """
 from __future__ import annotations
 

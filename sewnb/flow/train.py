@@ -8,10 +8,9 @@ Attention is masked to the real slots, so padding never reaches a real panel's v
 
 How many panels a sample has is drawn from the panel-count distribution of the training garments
 (stored with the checkpoint); the model then generates that many panels, which must fit together
-as one garment. A first design generated the count too, through the ``exist`` channel of every
-slot with unmasked attention: its samples drifted off the training paths and made about three
-times too many panels (28.3 per garment against 10.2 in the training data; the negative result is
-recorded in the README).
+as one garment. Generating the count too, through the ``exist`` channel of every slot with
+unmasked attention, drifts off the training paths and makes about three times too many panels
+(benchmarks/RESULTS.md, "Latent flow").
 
 Presets: ``tutorial`` fits the 2-core CPU budget (about 15 minutes); ``paper`` is sized for a
 GPU. The shipped ``flow_tutorial`` checkpoint comes from
