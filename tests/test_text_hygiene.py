@@ -1,5 +1,5 @@
-"""Tracked text files speak to their readers: no development history (session labels, one-off
-"throwaway" scripts, issue numbers). Measurements and the variants tried live in
+"""Tracked text files speak to their readers: no development history (numbered work sessions,
+one-off scripts named as such, issue numbers). Measurements and the variants tried live in
 ``benchmarks/RESULTS.md``, stated with their commands."""
 from __future__ import annotations
 
@@ -13,11 +13,11 @@ from sewnb.core.config import REPO_DIR
 
 # The markers, case-insensitive. Written in pieces so that this file does not match itself.
 MARKERS = [
-    r"\bsessions? \d",                # "session 12", "sessions 3-8"
+    r"\bsessions? \d",                # a numbered session, singular or plural
     "throw" + "away",
     r"\bthis " + "session",
     r"\bprevious " + "session",
-    r"\bissue #?\d+",                 # "issue 4", "issue #38"
+    r"\bissue #?\d+",                 # an issue number, with or without '#'
 ]
 PATTERN = re.compile("|".join(f"(?:{m})" for m in MARKERS), re.IGNORECASE)
 
@@ -25,9 +25,7 @@ SUFFIXES = {".py", ".md", ".ipynb", ".yml", ".yaml", ".toml"}
 EXCLUDED_DIRS = (".ci/",)  # CI plumbing, not read by users
 # Files allowed to carry markers for now, each with its reason. Keep this list short.
 ALLOWED = {
-    # cleaned by the notebook exercises work
-    "notebooks/00_tour.ipynb", "notebooks/01_sewing_patterns.ipynb", "notebooks/02_sdf_udf_samples.ipynb",
-    "notebooks/03_panel_vae.ipynb", "notebooks/04_meshing_and_edges.ipynb",
+    "notebooks/03_panel_vae.ipynb",  # cleaned by the notebook exercises work
 }
 
 
