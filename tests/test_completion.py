@@ -11,7 +11,6 @@ from sewnb.completion.guide import Given, GuideConfig, candidate_counts, guided_
 from sewnb.completion.recover import RecoverConfig, contour_of_mask, recover_latents
 from sewnb.core.errors import ConfigError, PatternError
 from sewnb.learn import checkpoints
-from sewnb.pattern import metrics as M
 
 needs_flow = pytest.mark.skipif(not checkpoints.exists("flow_tutorial"),
                                 reason="data_samples has no flow_tutorial checkpoint (python -m sewnb train flow)")

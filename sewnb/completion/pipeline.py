@@ -9,8 +9,8 @@ objects; :func:`complete` is the core that takes given tokens.
 The written pattern holds the given panels and the completed ones. ``keep="original"`` (the
 default) puts the user's own panels into it unchanged: a designer's panels are not redrawn by the
 decoder (the stitcher may still split one of their edges in two where it sews that edge to two
-others, notebook 06; the outline stays the same). ``keep="decoded"`` writes what the flow's given slots decode to, the number that
-``evaluate complete`` reports as given-panel fidelity. Completed panels are named
+others, notebook 06; the outline stays the same). ``keep="decoded"`` writes what the flow's given
+slots decode to, the number that ``evaluate complete`` reports as given-panel fidelity. Completed panels are named
 ``added_00``, ``added_01``, …; stitches come from the flow bundle's stitcher (the stitch model).
 """
 from __future__ import annotations
