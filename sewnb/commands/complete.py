@@ -23,7 +23,7 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--keep-as", default="original", choices=("original", "decoded"),
                    help="write the kept panels as given (original) or as the flow decodes them")
-    p.add_argument("--count", default="residual", help="panel-count rule: residual | prior")
+    p.add_argument("--count", default="learned", help="panel-count rule: learned | residual | prior")
     p.add_argument("--checkpoint", default="flow_tutorial")
     p.add_argument("--stitch", default="stitch_tutorial", help="stitch checkpoint, or 'heuristic'")
     add_json_option(p)

@@ -165,7 +165,7 @@ def _add_complete(p):
     p.add_argument("--n", type=int, default=30, help="test garments (the first N of the test split)")
     p.add_argument("--m", default="1,2,3,4,6,8", help="numbers of given panels, comma-separated")
     p.add_argument("--n-train", type=int, default=1000, help="training garments the retrieval baseline searches")
-    p.add_argument("--count", default="residual", help="panel-count rule: residual | prior")
+    p.add_argument("--count", default="learned", help="panel-count rule of 'guided': learned | residual | prior")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--write", default=None, help="write every method's garments as GCD-layout folders DIR/<method>/")
     p.add_argument("--dsr", default=None,

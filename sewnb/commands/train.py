@@ -175,10 +175,42 @@ def train_stitch_command(args) -> int:
     return 0
 
 
+def _add_count(p):
+    _add_run_options(p, "count", 2)
+    p.add_argument("--data", required=True, help="GCD-layout folder of the flow's training garments (its train split)")
+    p.add_argument("--flow", default="flow_tutorial", help="the flow checkpoint whose token statistics it uses")
+
+
+def train_count_command(args) -> int:
+    import time
+
+    from ..completion import count as count_train
+    from ..core import config
+    from ..flow.generate import load_flow
+    from ..learn import checkpoints
+    from ..pattern.folders import fingerprint
+
+    env = config.setup(0)
+    cfg = count_train.preset_config(args.preset, args.steps)
+    name = args.out or f"count_{args.preset}"
+    bundle = load_flow(args.flow, stitch="heuristic")
+    print(f"train count/{args.preset} on the train split of {args.data} -> checkpoint {name!r}")
+    t0 = time.time()
+    model, cfg, metrics = count_train.train_count(cfg, args.data, bundle, args.flow,
+                                                  run_dir=_run_dir(name, args.no_resume))
+    metrics.update(command=command_line(), data=str(args.data), data_sha256=fingerprint(args.data),
+                   threads=env.threads, versions=env.versions, device="cpu", total_wall_s=round(time.time() - t0, 1))
+    path = checkpoints.save(name, model, cfg, metrics)
+    last = metrics["val"][-1] if metrics["val"] else {}
+    print(f"saved {path} (train {metrics['train_wall_s']} s; last validation {last})")
+    return 0
+
+
 MODELS = {"vae": (_add_vae, train_vae_command), "flow": (_add_flow, train_flow_command),
-          "stitch": (_add_stitch, train_stitch_command)}
+          "stitch": (_add_stitch, train_stitch_command), "count": (_add_count, train_count_command)}
 
 
 def register(sub):
-    p = sub.add_parser("train", help="train a model (vae, flow, stitch) with a documented preset; writes a checkpoint")
+    p = sub.add_parser("train", help="train a model (vae, flow, stitch, count) with a documented preset; "
+                                     "writes a checkpoint")
     add_model_subcommands(p, MODELS, "train")

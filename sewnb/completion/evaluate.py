@@ -10,8 +10,8 @@ them in, on the same cases:
 * ``unguided`` — the same flow, the same noise and the same count rule, no guidance; the given
   panels are matched to the sample's panels afterwards (Hungarian, on the garment distance's panel
   cost) and the unmatched panels are its completion — the test of what guidance adds;
-* ``guided_prior`` — guided, the panel count drawn from the training distribution above m instead
-  of chosen by the residual rule (:mod:`sewnb.completion.guide`);
+* ``guided_residual``, ``guided_prior`` — guided, with the other two panel-count rules of
+  :mod:`sewnb.completion.guide` instead of the learned count;
 * ``guided_true_n`` — guided, with the true panel count instead of the count rule: not a method
   (the count is not given), the measure of how much of the error is the count's;
 * ``retrieval`` — the training garment (of ``n_train`` drawn from the train split) whose panels
@@ -46,7 +46,7 @@ from ..flow.metrics import garment_features, panel_cost_matrix, panel_iou_matrix
 from ..pattern import metrics as M
 from .recover import RecoverConfig
 
-METHODS = ("guided", "guided_prior", "unguided", "retrieval", "guided_true_n")
+METHODS = ("guided", "guided_residual", "guided_prior", "unguided", "retrieval", "guided_true_n")
 DEFAULT_MS = (1, 2, 3, 4, 6, 8)
 
 
@@ -220,7 +220,8 @@ def evaluate_complete(bundle, data_dir, n: int = 30, ms=DEFAULT_MS, seed: int = 
                 src, added = retrieval.complete(panels)
                 dec_given, extra = None, {"retrieved": src.name if src is not None else None}
             else:
-                cfg = replace(guide, count="prior") if method == "guided_prior" else guide
+                cfg = replace(guide, count=method.split("_")[1]) if method in ("guided_residual", "guided_prior") \
+                    else guide
                 c, = complete(bundle, given, keep, 1, seed + k, cfg, guided=method != "unguided", prefix=name,
                               count=pattern.n_panels if method == "guided_true_n" else None)
                 dec_given, added = _unguided_split(c, panels) if method == "unguided" else _guided_split(c, m)

@@ -22,12 +22,17 @@ The free slots are never pushed; they follow the given ones through the network'
 the next velocity evaluation. At the last step ``x̂1`` is the sample itself, so the given slots
 end within ``(1 − η)^K`` of their targets.
 
-How many slots: a garment's panel count is not given by a subset of its panels. sewnb samples a
-candidate garment for every count in the training distribution above ``m`` at once (one batch)
-and keeps the one whose given slots the flow pulled least away from their targets (the mean
-pre-guidance residual ``||w ⊙ (x̂1 − x*)||`` over the steps): a count the given panels do not fit
-makes the velocity fight the guidance. ``count="prior"`` draws it from the training distribution
-above ``m`` instead; ``evaluate complete`` compares the two.
+How many slots: a garment's panel count is not given by a subset of its panels. Three rules,
+compared by ``evaluate complete``:
+
+* ``"learned"`` (the default): the count is drawn from ``p(n | given panels)`` of a small network
+  trained on the flow's training garments (:mod:`sewnb.completion.count`), restricted to counts
+  above ``m``;
+* ``"residual"``: one candidate garment per likely count, all guided at once in one batch, and the
+  one whose given slots the flow pulled least away from their targets is kept (the mean
+  pre-guidance residual ``||w ⊙ (x̂1 − x*)||`` over the steps): the idea that a count the given
+  panels do not fit makes the velocity fight the guidance;
+* ``"prior"``: drawn from the training distribution above ``m``.
 """
 from __future__ import annotations
 
@@ -40,7 +45,7 @@ from ..core.errors import ConfigError
 from ..flow.generate import finish, slot_mask
 from ..flow.path import clean_estimate
 
-COUNT_RULES = ("residual", "prior")
+COUNT_RULES = ("learned", "residual", "prior")
 
 
 @dataclass(frozen=True)
@@ -50,8 +55,9 @@ class GuideConfig:
     steps: int = 50             # Euler steps
     guide_steps: int = 3        # K gradient steps on x_t per Euler step
     guide_lr: float = 0.5       # η: the fraction of the residual one gradient step removes
-    count: str = "residual"     # how the panel count is chosen (module docstring)
+    count: str = "learned"      # how the panel count is chosen (module docstring)
     max_candidates: int = 12    # residual rule: the most probable counts tried at once
+    count_checkpoint: str = "count_tutorial"  # learned rule: the count model (sewnb.completion.count)
 
 
 @dataclass
@@ -117,8 +123,8 @@ def guided_sample(model, given: Given, counts, max_panels: int, config: GuideCon
 def candidate_counts(hist: dict, m: int, max_panels: int, rule: str, n: int, rng) -> np.ndarray:
     """Panel counts to sample: the ``n`` most probable training counts above ``m`` (``"residual"``),
     or one count drawn from the training distribution above ``m`` (``"prior"``)."""
-    if rule not in COUNT_RULES:
-        raise ConfigError(f"unknown count rule {rule!r} (use one of {COUNT_RULES})")
+    if rule not in COUNT_RULES or rule == "learned":
+        raise ConfigError(f"unknown count rule {rule!r} for the training histogram (use residual or prior)")
     ks = np.array([int(k) for k in hist])
     p = np.array([hist[k] for k in hist], float)
     keep = (ks > m) & (ks <= max_panels)

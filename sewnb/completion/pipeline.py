@@ -90,8 +90,15 @@ def complete(bundle, given: Given, names, n: int = 1, seed: int = 0, guide: Guid
     rng = np.random.default_rng([int(seed), 23])
     out = []
     for k in range(int(n)):
-        counts = (candidate_counts(hist, given.m, bundle.max_panels, cfg.count, cfg.max_candidates, rng)
-                  if count is None else np.array([int(count)]))
+        if count is not None:
+            counts = np.array([int(count)])
+        elif cfg.count == "learned":
+            from .count import count_distribution, load_count
+
+            p = count_distribution(*load_count(cfg.count_checkpoint), bundle, given, given.m)
+            counts = np.array([1 + rng.choice(len(p), p=p)])
+        else:
+            counts = candidate_counts(hist, given.m, bundle.max_panels, cfg.count, cfg.max_candidates, rng)
         if not len(counts):
             raise ConfigError(f"{given.m} given panels fill every one of the flow's {bundle.max_panels} slots")
         g = torch.Generator().manual_seed(int(seed) * 1000 + k)
