@@ -65,7 +65,7 @@ CELLS = [
     print(format_table(rows))
     ready = [r for r in rows if r["status"] == "ready"]
     assert ready[0]["notebook"] == "00_tour.ipynb"
-    sewnb.key("notebooks ready", len(ready), "{:d}")
+    sewnb.key("notebooks ready", len(ready), "{:d}");
     """),
     md("""
     ## Where things live
@@ -121,7 +121,7 @@ CELLS = [
     """),
     md("""
     **Exercise 00.2 · Where a panel point sits.** A panel lies in the plane z = 0 of its own frame;
-    its placement takes a point $(x, y)$ to the world as $R\,[x, y, 0]^\top + T$. For a sleeve's
+    its placement takes a point $(x, y)$ to the world as $R\\,[x, y, 0]^\\top + T$. For a sleeve's
     rotation matrix `R` (3 × 3), its translation `T` (cm) and one of its vertices `p`, compute the
     world point.
     """),

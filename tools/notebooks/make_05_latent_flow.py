@@ -37,7 +37,8 @@ CELLS = [
 
     **The loss.** A network $U_\\theta(\\mathbf x_t, t)$ regresses that velocity,
 
-    $$\\mathcal L = \\mathbb E_{t, \\mathbf x_0, \\mathbf x_1}\\,\\| U_\\theta(\\mathbf x_t, t) - (\\mathbf x_1 - \\mathbf x_0) \\|^2 .$$
+    $$\\mathcal L = \\mathbb E_{t, \\mathbf x_0, \\mathbf x_1}\\,
+      \\| U_\\theta(\\mathbf x_t, t) - (\\mathbf x_1 - \\mathbf x_0) \\|^2 .$$
 
     Averaged over all pairs through a point, the regression target is the velocity of the *marginal*
     flow, which carries the whole noise distribution to the whole data distribution.
@@ -77,7 +78,8 @@ CELLS = [
     xs = torch.stack([s[1] for s in traj]).numpy()
     for k in range(60):
         ax[1].plot(xs[:, k, 0], xs[:, k, 1], "-", lw=0.6, color="tab:blue", alpha=0.6)
-    ax[1].scatter(*x0[:60].T, s=8, c="k", label="noise x0"); ax[1].scatter(*x1[:60].T, s=8, c="tab:red", label="sample x1")
+    ax[1].scatter(*x0[:60].T, s=8, c="k", label="noise x0")
+    ax[1].scatter(*x1[:60].T, s=8, c="tab:red", label="sample x1")
     ax[1].legend(fontsize=7); ax[1].set_title("sampling paths (nearly straight)")
     ax[2].scatter(*data.T, s=2, c="lightgray", label="data"); ax[2].scatter(*x1.T, s=4, c="tab:red", label="samples")
     ax[2].legend(fontsize=7); ax[2].set_title("samples vs data")
@@ -91,7 +93,7 @@ CELLS = [
     before, after = nearest(x0.numpy(), data), nearest(x1.numpy(), data)
     print(f"mean distance to the nearest data point: noise {before:.3f} -> samples {after:.3f}")
     assert after < 0.5 * before
-    sewnb.key("toy: sample-to-data distance over noise-to-data", after / before, "{:.3f}")
+    sewnb.key("toy: sample-to-data distance over noise-to-data", after / before, "{:.3f}");
     """),
     md("""
     The paths of the *learned* flow bend a little where paths of different pairs cross (the
@@ -116,7 +118,8 @@ CELLS = [
     lay = bundle.layout
     print(format_table([{"part": p, "channels": f"{lay.slice(p).start}..{lay.slice(p).stop - 1}",
                          "size": lay.sizes[p]} for p in TK.PARTS]))
-    print(f"{lay.dim} channels per token, {bundle.max_panels} slots per garment (the largest garment of the training data)")
+    print(f"{lay.dim} channels per token, {bundle.max_panels} slots per garment "
+          "(the largest garment of the training data)")
     garments = [load_pattern(f) for f in find_specs(config.patterns_dir())[:6]]
     x = tokens_of_patterns(garments, bundle)
     print("token sets:", x.shape, "| real slots per garment:", (x[..., -1] > 0).sum(1).tolist())
@@ -164,7 +167,8 @@ CELLS = [
     hist = bundle.info.metrics
     steps_done = [h["step"] for h in hist["val"]]
     plt.figure(figsize=(5, 3)); plt.plot(steps_done, [h["val_loss"] for h in hist["val"]], "o-")
-    plt.xlabel("step"); plt.ylabel("validation loss"); plt.title(f"flow_tutorial ({hist['train_wall_s'] / 60:.0f} min of training)")
+    plt.xlabel("step"); plt.ylabel("validation loss")
+    plt.title(f"flow_tutorial ({hist['train_wall_s'] / 60:.0f} min of training)")
     plt.tight_layout()
     """),
     md("""
@@ -193,7 +197,7 @@ CELLS = [
     print(f"{n_valid} of {len(samples)} samples are valid patterns;",
           "panels per sample:", [s["n_slots"] for s in samples])
     assert all(s["n_slots"] >= 2 for s in samples)
-    sewnb.key("valid samples of 6 (seed 0)", n_valid, "{:d}")
+    sewnb.key("valid samples of 6 (seed 0)", n_valid, "{:d}");
     """),
     md("""
     ### The trajectory of one garment
@@ -258,7 +262,7 @@ CELLS = [
       the tutorial preset (1.9 M parameters) trains in about 20 minutes on two CPU cores. The
       `paper` preset is sized for a GPU.
     """),
-    md("""
+    md(r"""
     ## Exercises
 
     Each exercise gives you its data with `exercises.given(id)`. Replace `None` with your answer, run
@@ -280,7 +284,7 @@ CELLS = [
     code("""
     exercises.check("05.1", answer)
     """),
-    md("""
+    md(r"""
     **Exercise 05.2 · The clean estimate.** A model returned the velocity `u` at the state `x_t` and
     time `t`. Where would the sample land at $t = 1$ if the velocity stayed what it is now? Compute
     $\hat{\mathbf x}_1$.
@@ -294,7 +298,7 @@ CELLS = [
     code("""
     exercises.check("05.2", answer)
     """),
-    md("""
+    md(r"""
     **Exercise 05.3 · One Euler step.** Sampling integrates $\dot{\mathbf x} = u(\mathbf x, t)$ from
     $t = 0$ to 1 in `steps` equal steps. Take the first Euler step from the noise `x0` (4 × 2) with
     the velocity field `velocity(x, t)`, a function you can call.

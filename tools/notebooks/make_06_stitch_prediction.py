@@ -41,7 +41,8 @@ CELLS = [
     heads read the descriptors:
 
     $$p^{\\text{sew}}_i = \\sigma\\big(\\mathcal H_{\\text{sew}}(\\mathbf f_i)\\big), \\qquad
-      \\ell_{ij} = \\mathcal G_{\\text{prime}}(\\mathbf f_i)^\\top \\, \\mathbf A \\, \\mathcal G_{\\text{dual}}(\\mathbf f_j),$$
+      \\ell_{ij} = \\mathcal G_{\\text{prime}}(\\mathbf f_i)^\\top \\, \\mathbf A \\,
+      \\mathcal G_{\\text{dual}}(\\mathbf f_j),$$
 
     with two MLPs $\\mathcal G$ and a learnable square matrix $\\mathbf A$. The *primal* descriptor
     says what edge $i$ is; the *dual* one what its partner should look like (Jigsaw's
@@ -50,7 +51,8 @@ CELLS = [
 
     **The loss** is binary cross-entropy on both heads,
 
-    $$\\mathcal L = \\sum_i \\mathrm{BCE}(p^{\\text{sew}}_i, l^{\\text{sew}}_i) + \\sum_{i \\ne j} \\mathrm{BCE}(\\sigma(\\ell_{ij}), l^{\\text{pair}}_{ij}),$$
+    $$\\mathcal L = \\sum_i \\mathrm{BCE}(p^{\\text{sew}}_i, l^{\\text{sew}}_i)
+      + \\sum_{i \\ne j} \\mathrm{BCE}(\\sigma(\\ell_{ij}), l^{\\text{pair}}_{ij}),$$
 
     (sewnb divides both sums by the garment's edge count).
 
@@ -180,7 +182,8 @@ CELLS = [
     bare = garment.copy(); bare.stitches = []
     learned, baseline = predict(bare, model, pcfg), predict_stitches(bare, flatten=True)
     rows = [{"method": name, **{k: v for k, v in stitch_scores(q, garment).items() if k in
-             ("precision", "recall", "f1", "n_pred", "n_true")}} for name, q in (("model", learned), ("heuristic", baseline))]
+             ("precision", "recall", "f1", "n_pred", "n_true")}}
+            for name, q in (("model", learned), ("heuristic", baseline))]
     print(format_table(rows))
     fig = plt.figure(figsize=(10, 4.5))
     from sewnb.pattern.export import plot_pattern_3d
@@ -341,7 +344,7 @@ CELLS = [
     code("""
     exercises.check("06.1", answer)
     """),
-    md("""
+    md(r"""
     **Exercise 06.2 · The pair probability.** `logits` is the 5 × 5 matrix $\ell$ the model would
     return for a garment of five edges. Compute the symmetric pair probabilities $P$ that the
     post-processing reads (see the Theory), where an edge is never its own partner.
