@@ -9,7 +9,7 @@ import torch
 from sewnb.completion import evaluate as CE
 from sewnb.completion.guide import Given, GuideConfig, candidate_counts, guided_sample
 from sewnb.completion.recover import RecoverConfig, contour_of_mask, recover_latents
-from sewnb.core.errors import ConfigError, PatternError
+from sewnb.core.errors import CheckpointError, ConfigError, PatternError
 from sewnb.learn import checkpoints
 
 needs_flow = pytest.mark.skipif(not checkpoints.exists("flow_tutorial"),
@@ -91,6 +91,51 @@ def test_candidate_counts_lie_above_m_and_follow_the_histogram():
         candidate_counts(hist, 1, 12, "largest", 1, rng)
 
 
+# ------------------------------------------------------------------------------------------ count
+def test_the_count_model_ignores_the_order_of_the_given_panels_and_the_padding():
+    from sewnb.models.count import CountConfig, CountModel
+
+    torch.manual_seed(0)
+    model = CountModel(CountConfig(token_dim=6, max_panels=8, width=16, depth=1)).eval()
+    x, known = torch.randn(1, 8, 6), torch.ones(1, 8, 6)
+    mask = torch.arange(8)[None] < 3
+    a = model(x, known, mask)
+    perm = torch.tensor([2, 0, 1, 3, 4, 5, 6, 7])
+    junk = x.clone()
+    junk[:, 3:] = 100.0  # what the padding slots hold must not matter
+    assert torch.allclose(model(x[:, perm], known, mask), a, atol=1e-5)
+    assert torch.allclose(model(junk, known, mask), a, atol=1e-5)
+    p = model.count_distribution(x, known, mask, above=torch.tensor([3]))
+    assert torch.allclose(p.sum(), torch.tensor(1.0)) and p[0, :3].eq(0).all()
+
+
+def test_count_training_draws_subsets_below_the_panel_count_and_learns(tmp_path):
+    from sewnb.completion import count as CC
+    from sewnb.flow.tokens import TokenLayout, TokenStats
+    from sewnb.learn.data import GCDDataset
+    from sewnb.learn.trainer import TrainConfig, Trainer
+    from sewnb.models.count import build_count_model
+
+    ds = GCDDataset("data_samples/patterns")
+    layout = TokenLayout(32)
+    raw = CC.garment_tokens([ds.load(i) for i in ds.ids], layout)
+    stats = TokenStats.fit(np.concatenate(raw))
+    data = CC.SubsetDataset(raw, stats, layout, 40, drawn_share=0.5)
+    for i in range(len(data)):
+        it = data[i]
+        m, n = int(it["mask"].sum()), int(it["target"]) + 1
+        assert 1 <= m < n and n == len(data.garments[i])
+        assert it["known"][:m, layout.slice("z")].eq(0).all()  # z is never read
+    model = build_count_model({"token_dim": layout.dim - 1, "max_panels": 40, "width": 32, "depth": 1})
+    batch = data.fixed()
+    with torch.no_grad():
+        before, _ = CC.count_loss(model, batch)
+    Trainer(model, CC.count_loss, data, TrainConfig(steps=60, batch_size=16, lr=3e-3), progress=False).fit()
+    with torch.no_grad():
+        after, _ = CC.count_loss(model, batch)
+    assert float(after) < 0.8 * float(before)
+
+
 # --------------------------------------------------------------------------- shipped checkpoints
 @pytest.fixture(scope="module")
 def bundle():
@@ -105,6 +150,23 @@ def garment():
 
     ds = GCDDataset("data_samples/patterns")
     return next(p for p in (ds.load(i) for i in ds.ids) if 4 <= p.n_panels <= 10)
+
+
+@needs_flow
+@pytest.mark.skipif(not checkpoints.exists("count_tutorial"), reason="no count_tutorial checkpoint "
+                    "(python -m sewnb train count --data DIR)")
+def test_the_shipped_count_model_belongs_to_the_flow_and_answers_above_m(bundle, garment):
+    from sewnb.completion.count import count_distribution, load_count
+    from sewnb.completion.pipeline import given_of_pattern
+
+    given, _, _ = given_of_pattern(bundle, garment, garment.panel_order[:2], RecoverConfig(steps=2))
+    model, info = load_count("count_tutorial")
+    p = count_distribution(model, info, bundle, given, 2)
+    assert p.shape == (bundle.max_panels,) and np.isclose(p.sum(), 1.0) and p[:2].sum() == 0
+    info.config["flow"]["sha256"] = "0" * 64
+    with pytest.raises(CheckpointError, match="retrain it"):
+        count_distribution(model, info, bundle, given, 2)
+    load_count.cache_clear()  # the edited config must not be reused
 
 
 @needs_flow

@@ -56,10 +56,12 @@ CELLS = [
     panel's frame and 3D placement are known (a panel of a GarmentCode spec), they are guided the
     same way; a drawn mask gives only its shape and size.
 
-    **The panel count** is not given by a subset of panels. sewnb samples one candidate per likely
-    count in one batch and keeps the one whose given slots the flow pulled least away from their
-    targets (the *residual rule*); the evaluation compares it with drawing the count from the
-    training distribution and with the true count.
+    **The panel count** is not given by a subset of panels: a sleeve belongs to a top of 6 panels or a
+    dress of 14. The flow model draws its count before it samples, so completion needs
+    $p(n \mid \text{given panels})$: a small permutation-invariant network (DeepSets) trained on
+    random subsets of the flow's training garments reads the given panels' frames and 3D
+    placements and returns it (`sewnb.completion.count`, `python -m sewnb train count`). The
+    evaluation compares it with two rules that need no training.
     """),
     md("""
     ## Practical 1: recover a panel's latent from its outline
@@ -232,11 +234,10 @@ CELLS = [
     ## Measured: completion on held-out garments
 
     `python -m sewnb evaluate complete --data DIR` keeps random subsets of m panels of test
-    garments and completes them four ways on the same cases: the guided flow (residual count rule
-    and, as `guided_prior`, the count drawn from the training distribution), the same flow
-    unguided (the given panels matched to its panels afterwards), retrieval of the nearest training
-    garment, and — not a method, a measure — the guided flow told the true panel count
-    (`guided_true_n`). `fidelity` is the IoU of the given panels as the output decodes them,
+    garments and completes them on the same cases: the guided flow with the learned count, with
+    the two untrained count rules (`guided_residual`, `guided_prior`), the same flow unguided (the
+    given panels matched to its panels afterwards), retrieval of the nearest training garment,
+    and — not a method, a measure — the guided flow told the true panel count (`guided_true_n`). `fidelity` is the IoU of the given panels as the output decodes them,
     `missing_iou` the completed panels matched to the true missing ones (a missing or an extra
     panel counts 0). Here it runs on the 3 test garments of `data_samples/`; below it, the stored
     run on held-out garments (`benchmarks/RESULTS.md` has its command).
@@ -272,8 +273,9 @@ CELLS = [
       the sample. Whether the *rest* of the garment fits them is up to the flow: the free slots
       see the given ones only through attention.
     * **The panel count** is the hardest part: a front bodice belongs to a top, a dress or a
-      jumpsuit, with very different counts. The evaluation separates this error (the `true n`
-      rows) from the rest.
+      jumpsuit, with very different counts, and one given panel rarely says which. The learned
+      count model gets it right far more often than the untrained rules; the `guided_true_n` rows
+      show how much is left to gain there.
     * **Retrieval** is a strong baseline on generated data, whose garments come from a small set of
       parametric designs: the nearest training garment often *is* a close copy. Its weakness is
       what it cannot do — a panel it has never seen gets the nearest old garment, never a new one.
