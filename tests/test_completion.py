@@ -1,6 +1,7 @@
 """Pattern completion: masks to outlines, latent recovery, guided sampling, the pipeline, the
 evaluation's matching and retrieval, and the complete command."""
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -284,3 +285,17 @@ def test_the_complete_command_writes_a_spec_from_a_drawn_mask(tmp_path):
     p = load_pattern(out / g["name"] / f"{g['name']}_specification.json")
     assert "drawn_00" in p.panels and p.n_panels == g["panels"] >= 2
     assert main(["complete", "--out", str(out)]) == 2  # nothing given: a clear error, exit 2
+
+
+@needs_flow
+def test_the_complete_command_names_a_bad_mask_file_and_a_missing_panel(tmp_path, capsys):
+    from sewnb.cli import main
+
+    bad = tmp_path / "drawn.png"
+    bad.write_bytes(b"not a png at all")
+    assert main(["complete", "--mask", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert "drawn.png" in capsys.readouterr().err
+    spec = sorted(Path("data_samples/patterns").glob("*/*_specification.json"))[0]
+    assert main(["complete", "--spec", str(spec), "--keep", "no_such_panel", "--out", str(tmp_path / "o")]) == 2
+    assert "no_such_panel" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()  # nothing half-written
