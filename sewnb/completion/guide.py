@@ -104,20 +104,26 @@ def guided_sample(model, given: Given, counts, max_panels: int, config: GuideCon
         for i in range(cfg.steps):
             t = i / cfg.steps
             v = model(x, torch.full((B,), t), mask=mask)
-            x1_hat = clean_estimate(x, v, t)
-            r = w * (x1_hat[:, :m] - target)
+            r = w * (clean_estimate(x, v, t)[:, :m] - target)
             residual += r.flatten(1).norm(dim=1) / cfg.steps
-            if guide:
-                for _ in range(cfg.guide_steps):
-                    # the gradient of ½||w ⊙ (x̂1 − x*)||² with respect to x_t is w ⊙ (x̂1 − x*), since v is fixed
-                    g = w * (x1_hat[:, :m] - target)
-                    x = x.clone()
-                    x[:, :m] -= cfg.guide_lr * g
-                    x1_hat = clean_estimate(x, v, t)
+            x_next, x = guided_step(x, v, t, dt, given, cfg.guide_steps if guide else 0, cfg.guide_lr)
             if callback is not None:
-                callback(i, t, x, x1_hat)
-            x = x + dt * v
+                callback(i, t, x, clean_estimate(x, v, t))
+            x = x_next
     return finish(x, mask), residual
+
+
+def guided_step(x, v, t: float, dt: float, given: Given, K: int, eta: float):
+    """One step of guided sampling from time t: ``K`` gradient steps of size ``eta`` on
+    ``½||w ⊙ (x̂1 − x*)||²`` over the first m slots of ``x`` with ``x̂1 = x + (1 − t) v`` and the
+    velocity ``v`` held fixed (the gradient with respect to x_t is ``w ⊙ (x̂1 − x*)``, no network
+    involved), then the Euler step ``+ dt v``. Returns ``(next state, guided state)``."""
+    m = given.m
+    target, w = given.x.to(x.dtype)[None], given.w.to(x.dtype)[None]
+    x = x.clone()
+    for _ in range(int(K)):
+        x[:, :m] -= eta * w * (clean_estimate(x, v, t)[:, :m] - target)
+    return x + dt * v, x
 
 
 def candidate_counts(hist: dict, m: int, max_panels: int, rule: str, n: int, rng) -> np.ndarray:
@@ -136,4 +142,4 @@ def candidate_counts(hist: dict, m: int, max_panels: int, rule: str, n: int, rng
     return np.sort(ks[np.argsort(-p, kind="stable")[:n]])
 
 
-__all__ = ["GuideConfig", "Given", "guided_sample", "candidate_counts", "COUNT_RULES"]
+__all__ = ["GuideConfig", "Given", "guided_sample", "guided_step", "candidate_counts", "COUNT_RULES"]

@@ -279,36 +279,48 @@ CELLS = [
     * **Retrieval** is a strong baseline on generated data, whose garments come from a small set of
       parametric designs: the nearest training garment often *is* a close copy. Its weakness is
       what it cannot do — a panel it has never seen gets the nearest old garment, never a new one.
+    """),
+    md(r"""
+    ## Exercises
 
-    ## Exercise
+    Each exercise gives you its data with `exercises.given(id)`. Replace `None` with your answer, run
+    the cell, then run the check below it: it says *right*, or what to look at, without giving the
+    answer away. `exercises.solution(id)` shows a reference answer once you are done. Write your own
+    code, not calls to `sewnb.completion`.
 
-    Write one guided Euler step yourself: from $X_t$, the velocity $v$, the time $t$, the targets
-    $X^*$ of the first $m$ slots and their known channels $w$, compute $\\hat X_1$, take $K$ gradient
-    steps of size $\\eta$ on $\\tfrac12\\|w \\odot (\\hat X_1 - X^*)\\|^2$ with respect to $X_t$ (first $m$
-    slots only; $v$ fixed), then the Euler step. The check runs `guided_sample` for one step with a
-    constant velocity field and compares.
+    **Exercise 09.1 · One guided Euler step.** From the state `x_t` (1 × 5 slots × 4 channels), the
+    velocity `v` (held fixed), the time `t`, the targets `target` of the first two slots and their
+    known channels `w`: compute $\hat X_1 = X_t + (1 - t)\,v$, take `K` gradient steps of size `eta`
+    on $\tfrac12\|w \odot (\hat X_1 - X^*)\|^2$ with respect to $X_t$ (first two slots only), then
+    the Euler step of length `dt`.
     """),
     code("""
-    g = torch.Generator().manual_seed(0)
-    x_t = torch.randn(1, 5, 4, generator=g); v = torch.randn(1, 5, 4, generator=g)
-    target, w = torch.randn(2, 4, generator=g), torch.tensor([[1., 1., 0., 0.], [1., 0., 1., 0.]])
-    t, K, eta, dt = 0.0, 3, 0.5, 1.0
-    m = len(target)
+    from sewnb import exercises
 
-    # your code (one solution is filled in: replace it with yours)
-    x = x_t.clone()
-    for _ in range(K):
-        x1_hat = x + (1 - t) * v
-        x[:, :m] -= eta * w * (x1_hat[:, :m] - target)
-    x_next = x + dt * v
-
-    # self-check
-    class Constant(torch.nn.Module):
-        def forward(self, x, t, mask=None, cond=None):
-            return v.expand_as(x)
-    ref, _ = guided_sample(Constant(), Given(target, w), [5], 5, GuideConfig(steps=1, guide_steps=K, guide_lr=eta), x0=x_t)
-    assert torch.allclose(x_next[..., :-1], ref[..., :-1], atol=1e-6), "compare x̂1, the gradient step and the Euler step"
-    print("self-check passed")
+    g = exercises.given("09.1")
+    x_t, v, target, w, t, K, eta, dt = (g[k] for k in ("x_t", "v", "target", "w", "t", "K", "eta", "dt"))
+    answer = None  # your code: the (1, 5, 4) state after the step
+    answer = exercises.fill("09.1", answer)
+    """),
+    code("""
+    exercises.check("09.1", answer)
+    """),
+    md(r"""
+    **Exercise 09.2 · The token of a drawn panel.** A drawn panel has a recovered latent `z`
+    (z_dim = 2 here) and a size `scale` (cm per normalised unit) but no position and no 3D
+    placement. Build its standardised token — 13 channels $[z, c_x, c_y, \log s, T, q, \text{exist}]$
+    with the training `mean` and `std` — and the 0/1 vector of the channels guidance may pull
+    (`exist` is never guided; unknown channels sit at the training mean). Answer a tuple
+    `(token, known)`.
+    """),
+    code("""
+    g = exercises.given("09.2")
+    z, scale, mean, std = g["z"], g["scale"], g["mean"], g["std"]
+    answer = None  # your code: (token (13,), known (13,))
+    answer = exercises.fill("09.2", answer)
+    """),
+    code("""
+    exercises.check("09.2", answer)
     """),
 ]
 
