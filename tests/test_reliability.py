@@ -134,3 +134,88 @@ def test_stats_leaves_out_and_names_invalid_specs(tmp_path, capsys):
     assert main(["stats", str(data), "--workers", "1"]) == 1
     out = capsys.readouterr().out
     assert out.count("invalid, left out:") == 3 and "names edge 99" in out and "zero area" in out
+
+
+def test_datasets_read_through_the_checked_path_with_the_same_numbers(tmp_path):
+    import pytest
+
+    from sewnb.core.errors import PatternError
+    from sewnb.learn.data import GCDDataset
+    from sewnb.pattern import load_pattern
+
+    samples = GCDDataset("data_samples/patterns")
+    for sid in samples.ids:  # sound data: the checked load is the plain load
+        assert pattern_to_dict(samples.load(sid)) == pattern_to_dict(load_pattern(samples.path(sid)))
+    _folder(tmp_path)
+    ds = GCDDataset(tmp_path)
+    with pytest.raises(PatternError, match="99") as e:
+        ds.load("bad_edge")
+    assert "bad_edge_specification.json" in str(e.value) and e.value.panel
+    good, bad = ds.load_valid()
+    assert [p.name for p in good] == ["good"] and set(bad) == {"bad_edge", "bad_panel", "flat"}
+    assert GCDDataset(tmp_path, check=False).load("bad_edge").stitches  # unchecked: loads as it is
+
+
+def test_fields_names_and_leaves_out_bad_specs(tmp_path, capsys):
+    import numpy as np
+
+    from sewnb.cli import main
+    from sewnb.implicit.fields import load_cache
+
+    data = tmp_path / "in"
+    _folder(data)
+    opts = ["--n-query", "64", "--n-boundary", "32"]
+    assert main(["fields", "--data", str(data), "--out", str(tmp_path / "all.npz"), *opts]) == 1
+    out = capsys.readouterr().out
+    assert out.count("invalid, left out:") == 3 and "3 invalid spec(s) left out" in out
+    good = tmp_path / "good_only"
+    (good / "good").mkdir(parents=True)
+    (good / "good" / "good_specification.json").write_text((data / "good" / "good_specification.json").read_text())
+    assert main(["fields", "--data", str(good), "--out", str(tmp_path / "good.npz"), *opts]) == 0
+    a, b = load_cache(tmp_path / "all.npz"), load_cache(tmp_path / "good.npz")
+    for k in ("query", "sdf", "udf", "boundary", "panel"):
+        assert np.array_equal(a[k], b[k])
+
+
+def test_train_vae_refuses_a_broken_training_spec(tmp_path, capsys, monkeypatch):
+    from sewnb.cli import main
+
+    monkeypatch.setenv("SEWNB_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("SEWNB_DATA", str(tmp_path / "sd"))
+    data = tmp_path / "in"
+    _folder(data)
+    (data / "sewnb_split.json").write_text(json.dumps(
+        {"train": ["good", "bad_edge"], "validation": ["flat"], "test": ["bad_panel"]}))
+    assert main(["train", "vae", "--data", str(data), "--steps", "2", "--out", "x"]) == 2
+    err = capsys.readouterr().err
+    assert "bad_edge_specification.json" in err and "99" in err
+    assert not (tmp_path / "sd").exists()
+
+
+def test_encode_names_and_leaves_out_bad_specs(tmp_path, capsys):
+    import numpy as np
+
+    from sewnb.cli import main
+    from sewnb.flow.data import load_token_cache
+
+    data = tmp_path / "in"
+    _folder(data)
+    assert main(["encode", "--data", str(data), "--out", str(tmp_path / "tok")]) == 1
+    assert capsys.readouterr().out.count("invalid, left out:") == 3
+    cache = load_token_cache(tmp_path / "tok")
+    assert cache.ids == ["good"] and set(cache.skipped) == {"bad_edge", "bad_panel", "flat"}
+    import shutil
+
+    for name in ("bad_edge", "bad_panel", "flat"):
+        shutil.rmtree(data / name)
+    assert main(["encode", "--data", str(data), "--out", str(tmp_path / "tok_good")]) == 0
+    assert np.array_equal(load_token_cache(tmp_path / "tok_good").tokens[0], cache.tokens[0])
+
+
+def test_render_refuses_a_broken_spec(tmp_path, capsys):
+    from sewnb.cli import main
+
+    _folder(tmp_path)
+    f = tmp_path / "bad_edge" / "bad_edge_specification.json"
+    assert main(["render", str(f), "--out", str(tmp_path / "x.png"), "--size", "16"]) == 2
+    assert "99" in capsys.readouterr().err and not list(tmp_path.glob("x*.png"))

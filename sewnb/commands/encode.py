@@ -1,5 +1,6 @@
 """``python -m sewnb encode --data DIR --out CACHE [--checkpoint vae_tutorial]``: encode every garment
-of a GCD-layout folder into panel tokens for flow matching (:mod:`sewnb.flow.data`; resumable)."""
+of a GCD-layout folder into panel tokens for flow matching (:mod:`sewnb.flow.data`; resumable).
+Broken specs are named and left out; the exit code is then 1."""
 from __future__ import annotations
 
 
@@ -32,4 +33,8 @@ def run(args) -> int:
              "panels": int(counts[cache.split == s].sum())} for s in ("train", "validation", "test")]
     emit(rows, title=f"token cache {args.out}: max {cache.max_panels} panels per garment, "
          f"{time.perf_counter() - t0:.0f} s", json_path=args.json, key="split")
-    return 0
+    for sid, why in sorted(cache.skipped.items()):
+        print(f"invalid, left out: {sid}: {why}")
+    if cache.skipped:
+        print(f"{len(cache.skipped)} invalid spec(s) left out of the token cache")
+    return 1 if cache.skipped else 0

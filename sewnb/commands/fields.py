@@ -1,6 +1,9 @@
 """``python -m sewnb fields --data DIR --out NPZ``: exact SDF/UDF samples of every panel of a
 GCD-layout folder, cached in one ``.npz`` (written atomically; rerunning with the same settings
-and sources reuses it)."""
+and sources reuses it; a killed run is simply run again, and the temporary file it left is removed).
+
+Every spec is read as ``validate`` checks it (:func:`sewnb.pattern.gcio.load_valid_patterns`): a
+broken one is named (file, panel, edge) and left out of the cache, and the exit code is then 1."""
 from __future__ import annotations
 
 
@@ -22,6 +25,7 @@ def register(sub):
 
 
 def run(args) -> int:
+    import time
     from pathlib import Path
 
     import numpy as np
@@ -31,6 +35,7 @@ def run(args) -> int:
     from ..core.report import emit
     from ..implicit.fields import QueryMix, build_cache
     from ..pattern.folders import find_specs
+    from ..pattern.gcio import load_valid_patterns
 
     config.setup(args.seed, verbose=False)
     data = Path(args.data)
@@ -43,6 +48,17 @@ def run(args) -> int:
         raise ConfigError("--n-query and --n-boundary must be >= 1")
     mix = QueryMix(*args.mix) if args.mix else QueryMix()
     out = Path(args.out) if args.out else config.cache_dir() / f"fields_{data.name}.npz"
+    _, bad = load_valid_patterns(files)
+    for f, e in bad:
+        print(f"invalid, left out: {f}: {e}")
+    broken = {f for f, _ in bad}
+    files = [f for f in files if Path(f) not in broken]
+    if not files:
+        raise ConfigError(f"every spec is broken ({len(bad)}); nothing to sample", file=str(data))
+    started = time.time()
+    for stale in out.parent.glob(f".{out.name}.*.tmp"):  # left by a killed run's atomic write
+        if stale.stat().st_mtime < started - 1:
+            stale.unlink(missing_ok=True)
     c = build_cache(files, out, n_boundary=args.n_boundary, n_query=args.n_query, mix=mix, seed=args.seed,
                     scale=args.scale)
     scale = c["frame"][:, 2]
@@ -51,4 +67,6 @@ def run(args) -> int:
                  scale_median_cm=float(np.median(scale)), scale_max_cm=float(scale.max()),
                  max_endpoints=int(c["n_endpoints"].max()))]
     emit(rows, title=f"fields cache {out}", json_path=args.json)
-    return 0
+    if bad:
+        print(f"{len(bad)} invalid spec(s) left out")
+    return 1 if bad else 0

@@ -34,10 +34,10 @@ def run(args) -> int:
         if not g.exists():
             raise ConfigError(f"garment not found: {g}", file=str(g))
         if g.suffix.lower() == ".json":
-            from ..pattern import load_pattern
+            from ..pattern.gcio import load_valid_pattern
             from ..sim.drape import drape_pattern
 
-            gm, res = drape_pattern(load_pattern(g), body, progress=True)
+            gm, res = drape_pattern(load_valid_pattern(g), body, progress=True)
             v, f, _ = gm.welded(res.x)
             meshes.append(trimesh.Trimesh(v, f, process=False))
         else:

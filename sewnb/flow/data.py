@@ -4,6 +4,8 @@
 :func:`build_token_cache`: garments are read in chunks, every panel is encoded by the VAE's encoder
 (the posterior mean, :func:`sewnb.implicit.evaluate.encode_panels`), and each chunk is written as
 its own ``chunk_XXXXX.npz`` (atomically), so a killed run resumes at the first missing chunk.
+Garments whose spec is broken (:meth:`sewnb.learn.data.GCDDataset.load_valid`) are left out and
+named in their chunk (``skipped``, ``skipped_why``; :attr:`TokenCache.skipped`).
 ``manifest.json`` names the VAE checkpoint (and its weights' sha256) and the data folder's
 fingerprint; a cache built from other weights or other garments is refused, never mixed.
 
@@ -13,7 +15,7 @@ garments are garments it never saw.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -60,16 +62,21 @@ def build_token_cache(data_dir, out_dir, vae_name: str = "vae_tutorial", progres
         path = out / f"chunk_{c // CHUNK:05d}.npz"
         if path.is_file():
             continue
-        ids = ds.ids[c: c + CHUNK]
-        patterns = [ds.load(sid) for sid in ids]
+        patterns, bad = ds.load_valid(ds.ids[c: c + CHUNK])
+        ids = [p.name for p in patterns]
         panels = [p.panels[n] for p in patterns for n in p.panel_order]
-        z, frames = encode_panels(model, panels, info.config)
-        T, q = (np.array(a) for a in zip(*(panel_placement(pn) for pn in panels)))
-        tokens = raw_tokens(z, frames, T, q)
-        counts = np.array([p.n_panels for p in patterns])
+        if panels:
+            z, frames = encode_panels(model, panels, info.config)
+            T, q = (np.array(a) for a in zip(*(panel_placement(pn) for pn in panels)))
+            tokens = raw_tokens(z, frames, T, q)
+        else:
+            tokens = np.zeros((0, 0))
+        counts = np.array([p.n_panels for p in patterns], dtype=np.int64)
         with atomic_open(path, "wb") as f:
-            np.savez(f, tokens=tokens.astype(np.float32), counts=counts, ids=np.array(ids),
-                     split=np.array([split_of.get(sid, "train") for sid in ids]))
+            np.savez(f, tokens=tokens.astype(np.float32), counts=counts, ids=np.array(ids, dtype=str),
+                     split=np.array([split_of.get(sid, "train") for sid in ids], dtype=str),
+                     skipped=np.array(list(bad), dtype=str), skipped_why=np.array([str(e) for e in bad.values()],
+                                                                                  dtype=str))
     return out
 
 
@@ -81,6 +88,7 @@ class TokenCache:
     split: np.ndarray
     tokens: list
     manifest: dict
+    skipped: dict = field(default_factory=dict)  # {id: why} of garments left out for a broken spec
 
     def select(self, split: str) -> list[np.ndarray]:
         return [t for t, s in zip(self.tokens, self.split) if s == split]
@@ -100,11 +108,17 @@ def load_token_cache(out_dir) -> TokenCache:
     files = sorted(out.glob("chunk_*.npz"))
     if not mpath.is_file() or not files:
         raise ConfigError("not a token cache (python -m sewnb encode --data DIR --out CACHE)", file=str(out))
-    ids, split, tokens = [], [], []
+    ids, split, tokens, skipped = [], [], [], {}
     for f in files:
         with np.load(f) as d:
+            if "skipped" in d.files:
+                skipped.update(zip(d["skipped"].tolist(), d["skipped_why"].tolist()))
+            if not len(d["counts"]):
+                continue
             cut = np.cumsum(d["counts"])[:-1]
             tokens += np.split(d["tokens"].astype(np.float64), cut)
             ids += d["ids"].tolist()
             split += d["split"].tolist()
-    return TokenCache(ids, np.array(split), tokens, json.loads(mpath.read_text()))
+    if not tokens:
+        raise ConfigError("the token cache holds no garment (every spec was broken)", file=str(out))
+    return TokenCache(ids, np.array(split), tokens, json.loads(mpath.read_text()), skipped)

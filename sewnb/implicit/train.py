@@ -241,10 +241,15 @@ def split_files(data_dir, split: str = "train") -> list[Path]:
 
 
 def load_items(files, progress: bool = False) -> list:
-    """``(pattern, panel name, Panel)`` of every panel of the spec files."""
+    """``(pattern, panel name, Panel)`` of every panel of the spec files. Each spec is read as
+    ``validate`` checks it: a broken one is a :class:`~sewnb.core.errors.PatternError` naming its
+    file, panel and edge (training data is never silently short of a garment)."""
     from tqdm.auto import tqdm
 
-    return list(fields.iter_panels(tqdm(list(files), desc="patterns", disable=not progress, leave=False)))
+    from ..pattern.gcio import load_valid_pattern
+
+    bar = tqdm(list(files), desc="patterns", disable=not progress, leave=False)
+    return list(fields.iter_panels(load_valid_pattern(f) if isinstance(f, (str, Path)) else f for f in bar))
 
 
 # ----------------------------------------------------------------------------- training

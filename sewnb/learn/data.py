@@ -15,10 +15,16 @@ class GCDDataset:
 
     ``for sid, pattern in ds`` iterates ``(id, Pattern)``; ``ds[i]`` loads the i-th pattern;
     :meth:`iter_panels` yields ``(id, panel_name, Panel)``.
+
+    Every spec is read as ``validate`` checks it (:func:`sewnb.pattern.gcio.load_valid_pattern`):
+    :meth:`load` raises a :class:`~sewnb.core.errors.PatternError` naming the file, panel and edge
+    of a broken spec, and :meth:`load_valid` leaves broken specs out and names them.
+    ``check=False`` reads without the geometric checks (a folder already known to be sound).
     """
 
-    def __init__(self, root, split: str | None = None):
+    def __init__(self, root, split: str | None = None, check: bool = True):
         self.root = Path(root)
+        self.check = check
         if not self.root.is_dir():
             raise SewnbError("dataset folder does not exist", file=self.root)
         self.paths = specs_by_id(self.root)
@@ -45,11 +51,26 @@ class GCDDataset:
         return self.paths[sid]
 
     def load(self, sid: str):
+        """The pattern of garment ``sid``; a :class:`PatternError` if its spec is broken."""
         from ..pattern import load_pattern
+        from ..pattern.gcio import load_valid_pattern
 
-        p = load_pattern(self.paths[sid])
+        p = (load_valid_pattern if self.check else load_pattern)(self.paths[sid])
         p.name = sid
         return p
+
+    def load_valid(self, ids=None) -> tuple[list, dict]:
+        """``(patterns, bad)`` of garments ``ids`` (default: all): the sound patterns in order, and
+        ``{id: PatternError}`` for each broken spec left out."""
+        from ..core.errors import PatternError
+
+        good, bad = [], {}
+        for sid in self.ids if ids is None else ids:
+            try:
+                good.append(self.load(sid))
+            except PatternError as e:
+                bad[sid] = e
+        return good, bad
 
     def __getitem__(self, i: int):
         return self.load(self.ids[i])

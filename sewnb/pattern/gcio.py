@@ -281,9 +281,25 @@ def load_valid_pattern(path) -> Pattern:
     """Read a spec and check it as ``validate`` does (structure, geometry, stitches): the sound
     :class:`Pattern`, or a :class:`PatternError` naming the file, panel and edge of the first
     problem (``.problems`` holds all). Commands that build on a pattern (reconstruct, drape) read
-    through this, so a stitch to a missing edge or a degenerate panel never reaches them."""
-    raise_first(validate_file(path))
-    return load_pattern(path)
+    through this, so a stitch to a missing edge or a degenerate panel never reaches them. The file
+    is parsed once."""
+    pattern, problems = read_pattern_file(path)
+    if pattern is not None:
+        problems = problems + validate_pattern(pattern, file=str(path))
+    raise_first(problems)
+    return pattern
+
+
+def load_valid_patterns(paths) -> tuple[list, list]:
+    """``(patterns, bad)`` of spec files read by :func:`load_valid_pattern`: the sound patterns in
+    order, and ``(path, PatternError)`` for each file left out (the error names file, panel, edge)."""
+    good, bad = [], []
+    for f in paths:
+        try:
+            good.append(load_valid_pattern(f))
+        except PatternError as e:
+            bad.append((Path(f), e))
+    return good, bad
 
 
 def pattern_from_dict(d, file=None, name=None) -> Pattern:
