@@ -219,3 +219,19 @@ def test_render_refuses_a_broken_spec(tmp_path, capsys):
     f = tmp_path / "bad_edge" / "bad_edge_specification.json"
     assert main(["render", str(f), "--out", str(tmp_path / "x.png"), "--size", "16"]) == 2
     assert "99" in capsys.readouterr().err and not list(tmp_path.glob("x*.png"))
+
+
+def test_a_nan_outside_the_numbers_is_a_named_problem(tmp_path):
+    import pytest
+
+    from sewnb.core.errors import PatternError
+    from sewnb.pattern.gcio import load_valid_pattern
+
+    d = pattern_to_dict(example_pattern())
+    d["pattern"]["panels"]["strap"]["label"] = float("nan")  # json writes NaN; the writer could not
+    f = tmp_path / "nan_specification.json"
+    f.write_text(json.dumps(d))
+    (problem,) = validate_file(f)
+    assert problem.kind == "bad_number" and problem.panel == "strap" and "label" in problem.message
+    with pytest.raises(PatternError, match="label"):
+        load_valid_pattern(f)

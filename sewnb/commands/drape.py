@@ -11,6 +11,8 @@ the repository (``benchmarks/results/``), so that a later run resumes a run of h
 its own run with them (``benchmarks/bench_dsr.py --baseline``), without draping them again."""
 from __future__ import annotations
 
+MIN_RESOLUTION_CM = 0.25  # the finest triangle size the command accepts
+
 
 def register(sub):
     import argparse
@@ -175,11 +177,17 @@ def run(args) -> int:
     from tqdm.auto import tqdm
 
     from ..core import config
+    from ..core.errors import ConfigError
     from ..core.report import emit
     from ..sim.body import load_body
     from ..sim.dsr import summarize
 
     config.setup(0, verbose=False)
+    if not MIN_RESOLUTION_CM <= args.resolution < float("inf"):  # a finer grid meshes for hours
+        raise ConfigError(f"--resolution must be at least {MIN_RESOLUTION_CM} cm, got {args.resolution}")
+    for name in ("limit", "max_frames", "workers"):
+        if getattr(args, name) is not None and getattr(args, name) < 1:
+            raise ConfigError(f"--{name.replace('_', '-')} must be at least 1, got {getattr(args, name)}")
     specs = drape_specs(args.data)[: args.limit]
     body = load_body(args.body)
     body.grid(1.0)  # build and cache the SDF grids once, before the workers
@@ -189,7 +197,6 @@ def run(args) -> int:
     from dataclasses import fields
     from fractions import Fraction
 
-    from ..core.errors import ConfigError
     from ..sim.body import drape_body
     from ..sim.config import DrapeConfig
 

@@ -85,7 +85,11 @@ def run(args) -> int:
             dropped += [{"pattern": pat.name, **d} for d in lost]
             n_panels += pat.n_panels
             n_stitches += len(pat.stitches)
-            save_pattern(rebuilt, out / pat.name / f"{pat.name}_specification.json")
+            try:
+                save_pattern(rebuilt, out / pat.name / f"{pat.name}_specification.json")
+            except PatternError as e:  # a decoded garment that cannot be written: reported, not fatal
+                bad.append({"file": pat.name, "error": f"decoded garment not written: {e}"})
+                print(f"not written: {pat.name}: {e}")
     atomic_write_json(out / "reconstruct_report.json", {"checkpoint": args.checkpoint, "data": str(args.data),
                                                         "split": split, "n_garments": len(todo) - len(bad),
                                                         "n_skipped": len(files) - len(todo),

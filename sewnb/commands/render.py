@@ -27,6 +27,8 @@ def run(args) -> int:
     from ..sim.render import render, save_image
 
     config.setup(0, verbose=False)
+    if not 1 <= args.size <= 8192:
+        raise ConfigError(f"--size must be between 1 and 8192 pixels, got {args.size}")
     body = load_body(args.body)
     meshes = [body.mesh()]
     if args.garment:

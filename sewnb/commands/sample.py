@@ -26,12 +26,20 @@ def run(args) -> int:
     import numpy as np
 
     from ..core import config
+    from ..core.errors import ConfigError
     from ..core.fileio import atomic_write_json
     from ..core.report import emit
     from ..flow.generate import load_flow, sample_patterns
     from ..flow.metrics import pattern_validity
+    from ..flow.path import METHODS
     from ..pattern import save_pattern
 
+    if args.n < 1:
+        raise ConfigError(f"--n must be at least 1, got {args.n}")
+    if args.steps is not None and args.steps < 1:
+        raise ConfigError(f"--steps must be at least 1, got {args.steps}")
+    if args.method is not None and args.method not in METHODS:
+        raise ConfigError(f"unknown --method {args.method!r} (use one of {METHODS})")
     config.setup(args.seed)
     bundle = load_flow(args.checkpoint, stitch=args.stitch)
     t0 = time.perf_counter()

@@ -259,14 +259,44 @@ def read_pattern_file(path):
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
         return None, [Problem("unreadable", f"cannot read file: {e}", str(path))]
+    constants = []  # NaN / Infinity literals: checked where they hold numbers, found below elsewhere
+
+    def constant(c):
+        constants.append(c)
+        return float(c)
+
     try:
-        d = json.loads(text)
+        d = json.loads(text, parse_constant=constant)
     except json.JSONDecodeError as e:
         return None, [Problem("malformed_json", f"invalid JSON: {e.msg} at line {e.lineno} column {e.colno}",
                               str(path))]
     except RecursionError:
         return None, [Problem("malformed_json", "invalid JSON: nested too deeply to be a spec", str(path))]
-    return read_pattern_dict(d, file=str(path))
+    pattern, problems = read_pattern_dict(d, file=str(path))
+    if constants and pattern is not None and not problems:
+        where = _non_finite(d)
+        if where is not None:  # e.g. a label: the pattern could never be written back as JSON
+            panel = where[2] if where[:2] == ("pattern", "panels") and len(where) > 2 else None
+            problems = [Problem("bad_number", f"{'.'.join(map(str, where))} is {_at(d, where)}, not a finite "
+                                "value", str(path), panel)]
+    return pattern, problems
+
+
+def _non_finite(d, prefix=()):
+    """The path of the first NaN or infinite float in a JSON tree, or None."""
+    if isinstance(d, float) and not math.isfinite(d):
+        return prefix
+    items = d.items() if isinstance(d, dict) else enumerate(d) if isinstance(d, list) else ()
+    for k, v in items:
+        if (found := _non_finite(v, prefix + (k,))) is not None:
+            return found
+    return None
+
+
+def _at(d, path):
+    for k in path:
+        d = d[k]
+    return d
 
 
 def validate_file(path) -> list[Problem]:
