@@ -9,7 +9,9 @@
 - a checkpoint ``run_dir/last.pt`` (model, optimiser, RNG states, history, and the EMA weights
   when on) written atomically every ``ckpt_every`` steps; ``fit()`` resumes from it, so a killed
   run ends where an uninterrupted one ends. It holds only tensors and plain Python values, so it
-  is read with ``torch.load(..., weights_only=True)``;
+  is read with ``torch.load(..., weights_only=True)``. ``SEWNB_CKPT_EVERY=N`` writes it every N
+  steps instead (the results do not change). A training set whose draws carry state of their own
+  keeps it there too, through ``state_dict()`` / ``load_state_dict()`` if it has them;
 - an optional exponential moving average (EMA) of the weights (``ema_decay > 0``): a shadow copy
   of every parameter and buffer, ``ema = d * ema + (1 - d) * param`` after every optimiser step
   (floating-point entries; integer buffers are copied), started from the weights ``fit()`` begins
@@ -23,9 +25,10 @@ import math
 import os
 import pickle
 import random
+import sys
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -122,6 +125,11 @@ class Trainer:
     def __init__(self, model: torch.nn.Module, loss_fn: Callable, train_set, cfg: TrainConfig,
                  val_set=None, run_dir=None, collate_fn=None, val_fn: Callable | None = None,
                  callbacks=(), progress: bool = True):
+        every = os.environ.get("SEWNB_CKPT_EVERY", "").strip()
+        if every:
+            if not every.isdigit() or int(every) < 1:
+                raise ConfigError(f"SEWNB_CKPT_EVERY must be a whole number of steps >= 1, got {every!r}")
+            cfg = replace(cfg, ckpt_every=int(every))
         self.cfg = cfg
         self.rank, self.world = dist_info()
         if cfg.batch_size % self.world:
@@ -202,6 +210,8 @@ class Trainer:
         }
         if self.ema is not None:
             state["ema"] = self.ema
+        if hasattr(self.train_set, "state_dict"):
+            state["data"] = self.train_set.state_dict()
         buf = io.BytesIO()
         torch.save(state, buf)
         atomic_write_bytes(self.ckpt_path, buf.getvalue())
@@ -215,8 +225,10 @@ class Trainer:
             raise CheckpointError(f"resume state holds objects other than tensors and plain values ({e}); "
                                   "delete it or use another run_dir", file=self.ckpt_path) from e
         saved = {**TrainConfig().to_dict(), **state["cfg"]}  # keys added since it was written: their defaults
-        if saved != self.cfg.to_dict():
-            diff = [f"{k}: {saved.get(k)!r} vs {v!r}" for k, v in self.cfg.to_dict().items() if saved.get(k) != v]
+        now = self.cfg.to_dict()
+        saved["ckpt_every"] = now["ckpt_every"]  # how often the state is written does not change the run
+        if saved != now:
+            diff = [f"{k}: {saved.get(k)!r} vs {v!r}" for k, v in now.items() if saved.get(k) != v]
             raise CheckpointError("resume state was written with another training config: " + "; ".join(diff)
                                   + " (delete it or use another run_dir)", file=self.ckpt_path)
         self.module.load_state_dict(state["model"])
@@ -224,6 +236,8 @@ class Trainer:
         if self.cfg.ema_decay:
             live = self.module.state_dict()
             self.ema = {k: v.to(live[k].device) for k, v in state["ema"].items()}
+        if "data" in state and hasattr(self.train_set, "load_state_dict"):
+            self.train_set.load_state_dict(state["data"])
         self.history = state["history"]
         self.step = int(state["step"])
         torch.set_rng_state(state["rng"]["torch"])
@@ -271,6 +285,8 @@ class Trainer:
     def fit(self) -> dict:
         cfg = self.cfg
         resumed = self.load_state()
+        if resumed and self.rank == 0:
+            print(f"resuming at step {self.step} of {cfg.steps} from {self.ckpt_path}", file=sys.stderr)
         if not resumed:  # per-rank stream for in-loss randomness (e.g. the VAE's reparameterisation)
             torch.manual_seed(cfg.seed * 1000 + self.rank)
         if cfg.ema_decay and self.ema is None:
