@@ -5,7 +5,8 @@ value replaced by junk, an index pushed out of range, numbers blown up, an edge 
 text cut short, the nesting made deep) and fed to what every command reads through: ``validate_file``
 (validate), ``load_pattern`` and ``load_valid_pattern`` (reconstruct, stats, drape's guard), and,
 for specs that load as valid, ``stats``' record and the stitch edge sampling. Allowed: a result or a
-:class:`~sewnb.core.errors.SewnbError`; a valid load must pass ``validate()`` again. Each case has a
+:class:`~sewnb.core.errors.SewnbError`; a valid load must pass ``validate()`` again and be written
+back by ``save_pattern``. Each case has a
 time bound. ``SEWNB_FUZZ_CASES`` sets the number of cases (300 by default; the longer run of
 benchmarks/RESULTS.md uses 10,000).
 """
@@ -123,6 +124,9 @@ def check_one(path) -> str:
         assert problems, "load_valid_pattern refused a spec that validate_file accepts"
         return "refused"
     assert not problems and p.validate() == []
+    from sewnb.pattern import save_pattern
+
+    save_pattern(p, path.with_name("written_specification.json"))  # a sound pattern can be written back
     from sewnb.garments.stats import pattern_record
     from sewnb.stitching.edges import edge_set
 

@@ -2,7 +2,7 @@
 
 The specs come from the mutators of ``tests/test_fuzz.py`` (seeded, from the example, the generator
 and the shipped samples), written to a temporary folder and given to ``validate``, ``stats``,
-``reconstruct``, ``render``, ``drape``, ``sample`` and ``complete``. Allowed: exit code 0, 1 or 2
+``fields``, ``encode``, ``reconstruct``, ``render``, ``drape``, ``sample`` and ``complete``. Allowed: exit code 0, 1 or 2
 and no traceback on stderr; every spec a command writes passes ``validate``. Each test has a
 time bound (pytest-timeout). ``SEWNB_FUZZ_COMMAND_CASES`` sets the size of the folder given to
 ``validate`` and ``stats`` (80 by default).
@@ -81,6 +81,11 @@ def test_validate_stats_and_reconstruct_on_mutated_folders(tmp_path, seeds):
     assert rc == 1 and out.count("invalid, left out:") == invalid
     for f in files[:3]:  # one spec at a time too
         run_cli(["validate", str(f)])
+    rc, out, _ = run_cli(["fields", "--data", str(tmp_path / "in"), "--out", str(tmp_path / "fields.npz"),
+                          "--n-query", "32", "--n-boundary", "16"])
+    assert rc == 1 and out.count("invalid, left out:") == invalid
+    rc, out, _ = run_cli(["encode", "--data", str(tmp_path / "in"), "--out", str(tmp_path / "tokens")])
+    assert rc == 1 and out.count("invalid, left out:") == invalid
     # reconstruct decodes with the shipped VAE: a few garments, among them broken ones
     few = tmp_path / "few"
     picked = [f for f in files if not validate_file(f)][:10] + [f for f in files if validate_file(f)][:4]
