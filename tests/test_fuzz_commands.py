@@ -2,7 +2,8 @@
 
 The specs come from the mutators of ``tests/test_fuzz.py`` (seeded, from the example, the generator
 and the shipped samples), written to a temporary folder and given to ``validate``, ``stats``,
-``fields``, ``encode``, ``reconstruct``, ``render``, ``drape``, ``sample`` and ``complete``. Allowed: exit code 0, 1 or 2
+``fields``, ``encode`` and ``reconstruct``; garbage and sound meshes go to ``render``, broken and
+sound specs to ``drape``, bad arguments to ``sample`` and ``complete``. Allowed: exit code 0, 1 or 2
 and no traceback on stderr; every spec a command writes passes ``validate``. Each test has a
 time bound (pytest-timeout). ``SEWNB_FUZZ_COMMAND_CASES`` sets the size of the folder given to
 ``validate`` and ``stats`` (80 by default).
