@@ -109,8 +109,6 @@ def test_a_killed_train_stitch_resumes_to_the_weights_of_an_uninterrupted_run(tm
 
 
 @pytest.mark.skipif(not (CHECKPOINTS / "flow_tutorial").is_dir(), reason="needs the shipped flow_tutorial")
-@pytest.mark.xfail(strict=True, reason="the count model's SubsetDataset keeps a draw counter per garment that "
-                   "the resume state does not hold (it needs state_dict/load_state_dict for the trainer)")
 @pytest.mark.slow
 @pytest.mark.timeout(300)
 def test_a_killed_train_count_resumes_to_the_weights_of_an_uninterrupted_run(tmp_path, garments):

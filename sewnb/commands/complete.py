@@ -61,6 +61,8 @@ def run(args) -> int:
     from ..pattern import save_pattern
     from ..pattern.gcio import load_valid_pattern
 
+    if args.n < 1:
+        raise ConfigError(f"--n must be at least 1, got {args.n}")
     if args.spec is None and not args.mask:
         raise ConfigError("give --spec with --keep, or one or more --mask images")
     if args.spec is not None and not args.keep:

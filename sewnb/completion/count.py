@@ -99,6 +99,13 @@ class SubsetDataset(torch.utils.data.Dataset):
         return {"x": torch.from_numpy(x), "known": torch.from_numpy(known), "mask": torch.from_numpy(mask),
                 "target": torch.tensor(min(P, self.max_panels) - 1)}
 
+    def state_dict(self) -> dict:
+        """How often each garment was drawn: with it, a resumed training draws the same subsets."""
+        return {"draws": torch.from_numpy(self.draws.copy())}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.draws[:] = np.asarray(state["draws"])
+
     def __getitem__(self, i: int) -> dict:
         rng = np.random.default_rng([self.seed, int(i), int(self.draws[i])])
         self.draws[i] += 1
