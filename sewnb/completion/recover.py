@@ -40,7 +40,7 @@ class RecoverConfig:
     lr: float = 0.05
     lam: float = 1e-3           # λ_z, the weight of ||z||
     n_contour: int = 192        # points of C per panel
-    n_query: int = 320          # points of Q per panel: 70 % near C (σ 0.01 and 0.08), 30 % uniform
+    n_query: int = 320          # points of Q per panel: 70 % near C (σ 0.01 and 0.08), 30 % uniform; 0: no Q term
     endpoint_weight: float = 1.0  # weight of the d_p term when endpoints are given
     udf_trunc: float = 0.3      # the endpoint field is compared truncated at this distance (as in training)
     seed: int = 0
@@ -115,7 +115,7 @@ def _samples(contours, endpoints, cfg: RecoverConfig):
         poly = fields.densify(frame.to_norm(c), 0.01)
         if abs(_area(poly)) < 1e-4:
             raise PatternError(f"given panel {k}: the contour encloses no area", panel=str(k))
-        q = fields.sample_queries(poly, poly[:1], cfg.n_query, mix, rng)
+        q = fields.sample_queries(poly, poly[:1], cfg.n_query, mix, rng) if cfg.n_query else np.zeros((0, 2))
         C.append(fields.boundary_points(poly, cfg.n_contour, rng))
         Q.append(q)
         S.append(fields.sdf(q, poly))
@@ -152,10 +152,12 @@ def recover_latents(vae, contours, z0, endpoints=None, config: RecoverConfig | N
         opt.zero_grad()
         mod = vae.decoder.modulation(z)
         on_c = vae.decoder(C, mod=mod)[..., 0]
-        at_q = vae.decoder(Q, mod=mod)
-        loss = (on_c ** 2).mean(1) + (at_q[..., 0] - S).pow(2).mean(1) + cfg.lam * z.norm(dim=-1)
-        if U is not None:
-            loss = loss + cfg.endpoint_weight * (at_q[..., 1].clamp_max(cfg.udf_trunc) - U).pow(2).mean(1)
+        loss = (on_c ** 2).mean(1) + cfg.lam * z.norm(dim=-1)
+        if cfg.n_query:  # n_query = 0: the paper's objective alone (benchmarks/compare_recovery.py)
+            at_q = vae.decoder(Q, mod=mod)
+            loss = loss + (at_q[..., 0] - S).pow(2).mean(1)
+            if U is not None:
+                loss = loss + cfg.endpoint_weight * (at_q[..., 1].clamp_max(cfg.udf_trunc) - U).pow(2).mean(1)
         loss = loss.sum()
         loss.backward()
         opt.step()
