@@ -118,12 +118,12 @@ def _samples(contours, endpoints, cfg: RecoverConfig):
         q = fields.sample_queries(poly, poly[:1], cfg.n_query, mix, rng) if cfg.n_query else np.zeros((0, 2))
         C.append(fields.boundary_points(poly, cfg.n_contour, rng))
         Q.append(q)
-        S.append(fields.sdf(q, poly))
-        if endpoints is not None:
+        S.append(fields.sdf(q, poly) if len(q) else np.zeros(0))
+        if endpoints is not None and len(q):
             U.append(fields.udf(q, frame.to_norm(np.asarray(endpoints[k], np.float64)), cfg.udf_trunc))
         frames.append(frame.as_array())
     f32 = lambda a: torch.as_tensor(np.stack(a), dtype=torch.float32)  # noqa: E731
-    return f32(C), f32(Q), f32(S), (f32(U) if endpoints is not None else None), np.array(frames)
+    return f32(C), f32(Q), f32(S), (f32(U) if U else None), np.array(frames)
 
 
 def recover_latents(vae, contours, z0, endpoints=None, config: RecoverConfig | None = None,
