@@ -23,10 +23,8 @@ PATTERN = re.compile("|".join(f"(?:{m})" for m in MARKERS), re.IGNORECASE)
 
 SUFFIXES = {".py", ".md", ".ipynb", ".yml", ".yaml", ".toml"}
 EXCLUDED_DIRS = (".ci/",)  # CI plumbing, not read by users
-# Files allowed to carry markers for now, each with its reason. Keep this list short.
-ALLOWED = {
-    "notebooks/03_panel_vae.ipynb",  # cleaned by the notebook exercises work
-}
+# Files allowed to carry markers, each with its reason (none today). Keep this list short.
+ALLOWED: set[str] = set()
 
 
 def scanned_files(root: Path = REPO_DIR) -> list[str]:
