@@ -14,7 +14,7 @@ from sewnb.widgets.tour import notebooks_dir
 
 IDS = E.ids()
 NOTEBOOKS = ["00_tour", "01_sewing_patterns", "02_sdf_udf_samples", "03_panel_vae", "04_meshing_and_edges",
-             "05_latent_flow", "06_stitch_prediction", "09_pattern_completion"]
+             "05_latent_flow", "06_stitch_prediction", "07_draping", "09_pattern_completion"]
 
 
 def _values(ref) -> list[float]:
