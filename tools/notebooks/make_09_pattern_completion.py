@@ -276,6 +276,10 @@ CELLS = [
       jumpsuit, with very different counts, and one given panel rarely says which. The learned
       count model gets it right far more often than the untrained rules; the `guided_true_n` rows
       show how much is left to gain there.
+    * **A completion is not yet a garment.** The stitch model finds about one seam per panel on
+      completions (more than two on real garments): the completed panels do not line up edge to
+      edge with the given ones, so in the stored run none of the draped completions stays on the
+      body. Better flows — conditioned on subsets during training, on more data — are the remedy.
     * **Retrieval** is a strong baseline on generated data, whose garments come from a small set of
       parametric designs: the nearest training garment often *is* a close copy. Its weakness is
       what it cannot do — a panel it has never seen gets the nearest old garment, never a new one.
