@@ -76,7 +76,11 @@ def assemble(name: str, given_panels, added_panels, stitcher):
         q.name = f"added_{i:02d}"
         panels[q.name] = q
     pattern = _pattern_of(panels, name)
-    return stitcher(pattern) if callable(stitcher) else pattern
+    if not stitcher:
+        return pattern
+    from ..flow.decode import add_stitches
+
+    return stitcher(pattern) if callable(stitcher) else add_stitches(pattern)  # True: the geometric baseline
 
 
 def match(panels_a, panels_b) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -137,14 +141,12 @@ def _decode_one_each(vae, z) -> list:
     import torch
 
     from ..core.errors import SewnbError
-    from ..implicit.evaluate import MESH_DEFAULTS
-    from ..implicit.meshing import extract_meshes
+    from ..implicit.evaluate import decode_meshes
     from ..implicit.roundtrip import DECODE_MESH
 
     try:
         with torch.enable_grad():
-            return extract_meshes(vae.field_fn(torch.as_tensor(np.asarray(z), dtype=torch.float32)), len(z),
-                                  **{**MESH_DEFAULTS, **DECODE_MESH})
+            return decode_meshes(vae, torch.as_tensor(np.asarray(z), dtype=torch.float32), DECODE_MESH)[0]
     except SewnbError:
         return [None] * len(z)
 

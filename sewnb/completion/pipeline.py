@@ -83,7 +83,7 @@ def complete(bundle, given: Given, names, n: int = 1, seed: int = 0, guide: Guid
     """``n`` completions of the given tokens; ``names`` are the given panels' names (slot order),
     ``originals`` maps a name to the user's own Panel (written instead of its decoded slot).
     ``count`` fixes the panel count instead of the count rule (the evaluation's oracle row)."""
-    from ..flow.decode import decode_tokens
+    from ..flow.decode import add_stitches, decode_tokens
 
     cfg = guide or GuideConfig()
     hist = bundle.info.config["tokens"]["panel_counts"]
@@ -107,8 +107,8 @@ def complete(bundle, given: Given, names, n: int = 1, seed: int = 0, guide: Guid
         d, = decode_tokens(x[best:best + 1].numpy(), bundle.vae, bundle.stats, bundle.layout,
                            bundle.sampling.get("threshold", 0.0), stitch=False, names=[f"{prefix}_{seed}_{k:02d}"])
         pattern = _named(d["pattern"], list(names), originals, int(counts[best])) if d["pattern"] is not None else None
-        if pattern is not None and bundle.stitcher:
-            pattern = bundle.stitcher(pattern) if callable(bundle.stitcher) else pattern
+        if pattern is not None and bundle.stitcher:  # True: the geometric baseline, as in decode_tokens
+            pattern = bundle.stitcher(pattern) if callable(bundle.stitcher) else add_stitches(pattern)
         out.append(Completion(pattern, list(names), int(counts[best]), float(residual[best]), x[best].numpy(),
                               d["failed"], raw=d["pattern"]))
     return out
