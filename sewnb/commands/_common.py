@@ -18,11 +18,31 @@ def add_json_option(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", metavar="FILE", default=None, help="also write the numbers as flat JSON")
 
 
+def contributed(verb: str) -> dict:
+    """The ``<verb> <model>`` sub-commands that other command modules contribute: a module
+    ``sewnb/commands/<stage>.py`` may define ``SUBCOMMANDS = {"evaluate": {"refit": (add, run)}}``,
+    so a new stage adds its ``train``/``evaluate`` entry in its own file."""
+    import importlib
+    import pkgutil
+
+    from .. import commands
+
+    found = {}
+    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        if info.name.startswith("_"):
+            continue
+        module = importlib.import_module(f"{commands.__name__}.{info.name}")
+        found.update(getattr(module, "SUBCOMMANDS", {}).get(verb, {}))
+    return found
+
+
 def add_model_subcommands(p: argparse.ArgumentParser, models: dict, verb: str) -> None:
     """``python -m sewnb <verb> <model> ...``: ``models`` maps a model name to
-    ``(add_arguments(parser), run(args))``; later milestones add their models to the dict."""
+    ``(add_arguments(parser), run(args))``; the entries other command modules contribute
+    (:func:`contributed`) come after them."""
     msub = p.add_subparsers(dest="model", metavar="<model>", required=True)
-    for name, (add, func) in models.items():
+    extra = {k: v for k, v in contributed(verb).items() if k not in models}
+    for name, (add, func) in {**models, **extra}.items():
         mp = msub.add_parser(name, help=f"{verb} the {name}")
         add(mp)
         mp.set_defaults(func=func)

@@ -3,7 +3,8 @@
 ``python -m sewnb train vae --preset tutorial --data DIR [--steps N] [--out NAME]`` trains the panel
 VAE (Sec. 3.1) on the *train* split of a GCD-layout folder (sewnb-generated garments), then scores
 it on the test split and writes ``data_samples/checkpoints/<NAME>/`` (state_dict, config, metrics
-with wall time, machine and the command). Later issues add models to :data:`MODELS`.
+with wall time, machine and the command). Other command modules contribute their models through
+``SUBCOMMANDS`` (:func:`._common.contributed`).
 """
 from __future__ import annotations
 
