@@ -18,5 +18,6 @@ def test_tutorial_runs_collects_keys_and_reports_failures(tmp_path):
     assert flat["00_good.ipynb/status"] == "ok" and flat["00_good.ipynb/key numbers"] == "answer=42; mode=quick"
     assert flat["01_bad.ipynb/status"] == "FAILED" and "arithmetic" in flat["01_bad.ipynb/error"]
     assert (out / "00_good.html").stat().st_size > 1000 and (out / "01_bad.ipynb").is_file()
-    executed = json.loads((out / "00_good.ipynb").read_text())
-    assert "SEWNB-KEY answer = 42" in json.dumps(executed["cells"][0]["outputs"])
+    executed = json.loads((out / "00_good.ipynb").read_text())  # the keys reach the summary, not the page
+    assert "SEWNB-KEY" not in json.dumps(executed["cells"][0]["outputs"])
+    assert "SEWNB-KEY" not in (out / "00_good.html").read_text()

@@ -72,7 +72,15 @@ def emit(rows: list[dict], title: str | None = None, json_path=None, key: str | 
 
 
 def key(name: str, value, fmt: str = "{:.4g}"):
-    """Print a number a notebook has just asserted; ``make tutorial`` collects these lines."""
+    """Record a number a notebook has just asserted, for ``make tutorial``'s summary.
+
+    The line ``SEWNB-KEY name = value`` goes to the file named by ``SEWNB_KEY_LOG`` (the tutorial
+    runner sets it for each notebook) and nowhere else, so the rendered page does not show it."""
+    import os
+
     shown = fmt.format(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
-    print(f"{KEY_PREFIX} {name} = {shown}")
+    log = os.environ.get("SEWNB_KEY_LOG")
+    if log:
+        with open(log, "a", encoding="utf-8") as f:
+            f.write(f"{KEY_PREFIX} {name} = {shown}\n")
     return value

@@ -1,8 +1,11 @@
-"""The notebook map and the pipeline figure of the tour.
+"""The notebook map, the pipeline figure and the garment widget of the tour.
 
 ``NOTEBOOKS`` is the single list of the tutorial's notebooks (number, slug, title, paper section).
 Numbers are contiguous; an entry whose file does not exist yet is *planned*.
 The hygiene test checks every file in ``notebooks/`` against this list.
+
+The widget follows docs/ARCHITECTURE.md §3: :func:`flat_and_draped` computes, :class:`TourController`
+draws, :func:`tour_widget` returns ``(widget, controller)``.
 """
 from __future__ import annotations
 
@@ -10,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..core.config import REPO_DIR
+from .figure import FigureView
 
 
 @dataclass(frozen=True)
@@ -68,25 +72,103 @@ def notebook_table() -> list[dict]:
 
 
 def draw_pipeline(ax=None):
-    """The paper's Fig. 2 data flow as boxes and arrows (matplotlib)."""
+    """The paper's Fig. 2 data flow as boxes and arrows (matplotlib); arrows run between box
+    edges, never across a label."""
     import matplotlib.pyplot as plt
     from matplotlib.patches import FancyBboxPatch
 
     if ax is None:
-        _, ax = plt.subplots(figsize=(11, 4.2))
+        _, ax = plt.subplots(figsize=(11, 4.4))
+    w, h = 2.2, 0.9  # box size (data units)
     pos = {}
     for i, (label, col, row) in enumerate(PIPELINE):
         x, y = col * 3.0, (2 - row) * 1.6
         pos[i] = (x, y)
-        ax.add_patch(FancyBboxPatch((x - 1.1, y - 0.45), 2.2, 0.9, boxstyle="round,pad=0.05",
-                                    fc="#eef3fb" if row != 2 else "#f6efe6", ec="#345"))
-        ax.text(x, y, label, ha="center", va="center", fontsize=9)
+        ax.add_patch(FancyBboxPatch((x - w / 2, y - h / 2), w, h, boxstyle="round,pad=0.05",
+                                    fc="#eef3fb" if row != 2 else "#f6efe6", ec="#345", zorder=2))
+        ax.text(x, y, label, ha="center", va="center", fontsize=9, zorder=3)
     for a, b in PIPELINE_ARROWS:
         (x0, y0), (x1, y1) = pos[a], pos[b]
-        ax.annotate("", xy=(x1, y1), xytext=(x0, y0),
-                    arrowprops=dict(arrowstyle="->", color="#345", shrinkA=28, shrinkB=28, lw=1.2))
-    ax.set_xlim(-1.5, 10.5)
+        if y0 == y1:  # same row: from the side of one box to the side of the next
+            sx = 1 if x1 > x0 else -1
+            start, end = (x0 + sx * (w / 2 + 0.06), y0), (x1 - sx * (w / 2 + 0.06), y1)
+        elif x0 == x1:  # same column: top to bottom
+            sy = 1 if y1 > y0 else -1
+            start, end = (x0, y0 + sy * (h / 2 + 0.06)), (x1, y1 - sy * (h / 2 + 0.06))
+        else:  # across rows and columns: out of the side, round the far side of the target, into it
+            sx = 1 if x1 > x0 else -1
+            start, end = (x0 + sx * (w / 2 + 0.06), y0), (x1 + sx * (w / 2 + 0.06), y1)
+            xm = x1 + sx * (w / 2 + 0.4)
+            ax.plot([start[0], xm, xm], [y0, y0, y1], color="#345", lw=1.2, zorder=1)
+            start = (xm, y1)
+        ax.annotate("", xy=end, xytext=start, zorder=1,
+                    arrowprops=dict(arrowstyle="->", color="#345", lw=1.2, shrinkA=0, shrinkB=0))
+    ax.set_xlim(-1.5, 11.0)
     ax.set_ylim(-0.8, 4.0)
     ax.set_axis_off()
-    ax.set_title("sewnb: the pipeline of the paper (Fig. 2) and the module that implements each box")
+    ax.set_title("sewnb: the pipeline of the paper (Fig. 2)")
     return ax
+
+
+# ----------------------------------------------------------------------------- the tour's widget
+TOUR_FAMILIES = ("skirt", "pants", "top", "dress", "jumpsuit")
+
+
+def flat_and_draped(family: str, resolution: float = 8.0, max_frames: int = 150, size: int = 200) -> dict:
+    """Pure compute: the default garment of ``family``, draped on the mean_all body at a coarse
+    ``resolution`` (cm) for at most ``max_frames`` frames; its front render and its DSR row."""
+    from ..garments.assemble import generate_garment
+    from ..sim.render import render
+    from .drape import drape_on_body, garment_trimesh
+
+    pattern = generate_garment(family)
+    body, gm, res, row = drape_on_body(pattern, None, resolution, max_frames=max_frames, grid_spacing=2.0)
+    image = render([body.mesh(2.0), garment_trimesh(gm, res.x)], "front", size)
+    return {"pattern": pattern, "image": image, "row": row, "frames": int(res.frames)}
+
+
+class TourController(FigureView):
+    """Left: the flat pattern; right: the same garment draped (front view). A family drawn once is
+    kept, so picking it again redraws at once; ``n_updates`` counts the redraws."""
+
+    def __init__(self, family: str = "skirt", **drape):
+        import matplotlib.pyplot as plt
+
+        self.drape, self.cache, self.n_updates = drape, {}, 0
+        self.fig, (self.ax_flat, self.ax_3d) = plt.subplots(1, 2, figsize=(10, 4.2),
+                                                            gridspec_kw={"width_ratios": [1.4, 1]})
+        plt.close(self.fig)  # shown through the Output widget only
+        self.output = None
+        self.show(family)
+
+    def show(self, family: str) -> dict:
+        from ..pattern.export import plot_pattern_2d
+
+        if family not in self.cache:
+            self.cache[family] = flat_and_draped(family, **self.drape)
+        d = self.state = {"family": family, **self.cache[family]}
+        self.ax_flat.clear()
+        plot_pattern_2d(d["pattern"], ax=self.ax_flat, edge_numbers=False)
+        self.ax_flat.set_title(f"{family}, flat: {d['pattern'].n_panels} panels, "
+                               f"{len(d['pattern'].stitches)} stitches", fontsize=10)
+        self.ax_3d.clear()
+        self.ax_3d.imshow(d["image"])
+        self.ax_3d.set_axis_off()
+        status = "static" if not d["row"]["failures"] else ", ".join(d["row"]["failures"])
+        self.ax_3d.set_title(f"draped ({d['frames']} frames): {status}", fontsize=10)
+        self.n_updates += 1
+        self._redraw()
+        return d
+
+
+def tour_widget(family: str = "skirt", **drape):
+    """``(widget, controller)``: a garment-family dropdown above the flat and draped garment."""
+    import ipywidgets as W
+
+    ctl = TourController(family, **drape)
+    pick = W.Dropdown(options=list(TOUR_FAMILIES), value=family, description="garment")
+    pick.observe(lambda ch: ctl.show(ch["new"]), names="value")
+    out = W.Output()
+    ctl.picker, ctl.output = pick, out
+    ctl._redraw()
+    return W.VBox([pick, out]), ctl

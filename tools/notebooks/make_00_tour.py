@@ -36,6 +36,24 @@ CELLS = [
     ax = tour.draw_pipeline()
     """),
     md("""
+    ### Explore: one garment, flat and draped
+
+    Pick a garment family: the left panel shows the sewing pattern flat (panels with their
+    stitches in matching colours), the right one the same pattern sewn and draped on the default
+    body by the cloth solver of notebook 07. The drape here is a coarse preview (8 cm triangles, at
+    most 150 frames), so the title says honestly whether it came to rest. Each new family takes a
+    few seconds to drape; one you picked before redraws at once.
+    """),
+    code("""
+    # NBVAL_IGNORE_OUTPUT
+    widget, ctl = tour.tour_widget("skirt")
+    widget
+    """),
+    code("""
+    assert ctl.state["family"] == "skirt" and ctl.state["pattern"].n_panels >= 2
+    assert ctl.state["image"].shape == (200, 200, 3)
+    """),
+    md("""
     ## Practical: run modes
 
     Training the models of the paper takes hours even at tutorial scale, so every notebook runs in
@@ -56,13 +74,13 @@ CELLS = [
     md("""
     ## The notebook map
 
-    One notebook per concept, in the order of the paper. *planned* notebooks are written by later
-    milestones of the project; the map is the single list the test-suite checks the folder against.
+    One notebook per concept, in the order of the paper; a *planned* notebook is not written yet.
+    The map is the single list the test-suite checks the folder against.
     """),
     code("""
-    from sewnb.core.report import format_table
+    from sewnb.widgets.table import show
     rows = tour.notebook_table()
-    print(format_table(rows))
+    show(rows)
     ready = [r for r in rows if r["status"] == "ready"]
     assert ready[0]["notebook"] == "00_tour.ipynb"
     sewnb.key("notebooks ready", len(ready), "{:d}");
@@ -77,10 +95,10 @@ CELLS = [
     """),
     code("""
     from sewnb.core import config
-    print("data_samples :", config.data_dir())
-    print("checkpoints  :", config.checkpoint_dir())
-    print("cache        :", config.cache_dir())
-    print("real GCD data:", config.shared_data_dir() or "(absent: the tutorial generates its own garments)")
+    show([{"what": "data_samples", "path": str(config.data_dir())},
+          {"what": "checkpoints", "path": str(config.checkpoint_dir())},
+          {"what": "cache", "path": str(config.cache_dir())},
+          {"what": "real GCD data", "path": str(config.shared_data_dir() or "absent: the tutorial generates its own")}])
     assert config.data_dir().is_dir()
     """),
     md("""
@@ -89,8 +107,10 @@ CELLS = [
     - The paper trains on GarmentCodeData (~115k garments) on GPUs; sewnb trains on garments it
       generates itself with a parametric generator in GarmentCode's format, at laptop scale, and
       evaluates on held-out sewnb garments *and* on real GarmentCodeData samples.
-    - Every number a notebook prints is asserted in the cell that computes it, and `make tutorial`
+    - Every number a notebook shows is asserted in the cell that computes it, and `make tutorial`
       collects those numbers into its summary.
+    - The draped preview above is coarse on purpose: a fine drape takes tens of seconds per
+      garment. Notebook 07 explains the solver and what counts as a failed drape.
 
     **Quiz.** (1) Why must the flow model be order-agnostic over panels (no positional encoding)?
     (2) Why does the pattern need a separate field $d_p$ for vertices, when $d_c$ already describes
