@@ -124,8 +124,8 @@ def conjugate_gradient(hvp, b, iters: int = 500, tol: float = 1e-10, reg: float 
 
 class _Equilibrium(torch.autograd.Function):
     @staticmethod
-    def forward(ctx, rest2d, x_star, model, reg):
-        ctx.model, ctx.reg = model, reg
+    def forward(ctx, rest2d, x_star, model, reg, iters):
+        ctx.model, ctx.reg, ctx.iters = model, reg, iters
         ctx.save_for_backward(rest2d.detach(), x_star.detach())
         return x_star.detach().clone()
 
@@ -137,20 +137,21 @@ class _Equilibrium(torch.autograd.Function):
             X = rest2d.clone().requires_grad_(True)
             (gx,) = torch.autograd.grad(ctx.model(x, X), x, create_graph=True)
             hvp = lambda v: torch.autograd.grad(gx, x, v, retain_graph=True)[0]  # noqa: E731
-            w = conjugate_gradient(hvp, g.to(x.dtype), iters=300, reg=ctx.reg)
+            w = conjugate_gradient(hvp, g.to(x.dtype), iters=ctx.iters, reg=ctx.reg)
             (gX,) = torch.autograd.grad(gx, X, w)
         gX = -gX
         if not torch.isfinite(gX).all():
             raise DrapeDiverged("non-finite implicit gradient (singular Hessian at the equilibrium?)")
-        return gX.to(rest2d.dtype), None, None, None
+        return gX.to(rest2d.dtype), None, None, None, None
 
 
 def equilibrium(model: EnergyModel, rest2d: torch.Tensor, x_init, max_iter: int = 100, tol: float = 1e-7,
-                reg: float = 0.0) -> torch.Tensor:
+                reg: float = 0.0, backward_iters: int = 300) -> torch.Tensor:
     """x*(rest2d) = argmin_x E(x; rest2d) from ``x_init``, differentiable in ``rest2d`` by
-    implicit differentiation at the equilibrium (``reg`` adds a Tikhonov term to the Hessian)."""
+    implicit differentiation at the equilibrium (``reg`` adds a Tikhonov term to the Hessian;
+    ``backward_iters``: CG iterations of the backward solve)."""
     x_star = minimize(model, torch.as_tensor(x_init, dtype=model.dtype), rest2d, max_iter, tol)
-    return _Equilibrium.apply(rest2d, x_star, model, reg)
+    return _Equilibrium.apply(rest2d, x_star, model, reg, int(backward_iters))
 
 
 def energy_model_for(result: DrapeResult, gm, sdf_grid, cfg: DrapeConfig | None = None) -> EnergyModel:
