@@ -71,3 +71,60 @@ def test_every_import_resolves(path):
             for m in mods:
                 assert importlib.util.find_spec(m) is not None, (
                     f"{path.name}: cell {i} imports {m}, which is not installed")
+
+
+def markdown_cells(nb):
+    return ["".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "markdown"]
+
+
+TITLE_RE = re.compile(r"^# \d\d · .+")
+MAX_MARKDOWN = 1_500   # characters: a cell a student reads in one go
+
+
+@pytest.mark.parametrize("path", FILES, ids=[f.name for f in FILES])
+def test_title_and_aim_come_first(path):
+    first = load(path)["cells"][0]
+    src = "".join(first["source"])
+    assert first["cell_type"] == "markdown" and TITLE_RE.match(src), (
+        f"{path.name}: the first cell must be the title, '# {path.name[:2]} · ...'")
+    assert "**Aim.**" in src, f"{path.name}: the title cell states the aim ('**Aim.** ...')"
+
+
+@pytest.mark.parametrize("path", FILES, ids=[f.name for f in FILES])
+def test_markdown_cells_are_short(path):
+    long = [(len(s), s[:60]) for s in markdown_cells(load(path)) if len(s) > MAX_MARKDOWN]
+    assert not long, f"{path.name}: markdown cells over {MAX_MARKDOWN} characters (split them): {long}"
+
+
+def theory_cells(nb) -> list[str]:
+    """The markdown cells from '## Theory' up to the next '## ' heading."""
+    out, inside = [], False
+    for s in markdown_cells(nb):
+        for line in s.splitlines():
+            if line.startswith("## "):
+                inside = line.startswith("## Theory")
+                break
+        if inside:
+            out.append(s)
+    return out
+
+
+@pytest.mark.parametrize("path", FILES, ids=[f.name for f in FILES])
+def test_theory_cells_start_with_their_equation(path):
+    cells = theory_cells(load(path))
+    assert cells, f"{path.name}: no '## Theory' section"
+    for s in cells:
+        if "$$" not in s:
+            continue
+        paragraphs = [p.strip() for p in s.split("\n\n") if p.strip() and not p.lstrip().startswith("#")]
+        assert paragraphs[0].startswith("$$"), (
+            f"{path.name}: a theory cell with a display equation puts it first: {s[:80]!r}")
+
+
+@pytest.mark.parametrize("path", FILES, ids=[f.name for f in FILES])
+def test_numbers_are_not_printed_as_raw_dicts_or_text_tables(path):
+    for i, c in enumerate(code_cells(load(path))):
+        src = "".join(c["source"])
+        for bad in ("print({", "print(format_table", "print(json.dumps"):
+            assert bad not in src, (
+                f"{path.name}: code cell {i} uses {bad}...): show numbers with sewnb.widgets.table.show")

@@ -20,6 +20,8 @@ CELLS = [
     md("""
     ## Theory: the method in one figure
 
+    $$(d_c, d_p) = f(\\mathbf{x}, \\mathbf{z}), \\qquad \\text{garment} = \\{[\\mathbf{z}_i, T_i, R_i]\\}_{i=1}^{n}$$
+
     A **sewing pattern** is a set of flat 2D *panels* (closed loops of edges: lines, quadratic and
     cubic Béziers, circular arcs), *stitches* (pairs of edges to sew together) and a 3D placement
     (translation $T$, rotation $R$) of every panel around a body.

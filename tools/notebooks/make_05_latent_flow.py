@@ -25,39 +25,43 @@ CELLS = [
     import torch
     from sewnb.flow import path, toy
     """),
-    md("""
+    md(r"""
     ## Theory
 
-    **The path.** Draw noise $\\mathbf x_0 \\sim \\mathcal N(0, I)$ and a data sample $\\mathbf x_1$. The
-    conditional optimal-transport path joins them by a straight line,
+    ### The path and the loss
 
-    $$\\mathbf x_t = (1 - t)\\,\\mathbf x_0 + t\\,\\mathbf x_1, \\qquad t \\in [0, 1],$$
+    $$\mathbf x_t = (1 - t)\,\mathbf x_0 + t\,\mathbf x_1, \qquad
+    \mathcal L = \mathbb E_{t, \mathbf x_0, \mathbf x_1}\, \| U_\theta(\mathbf x_t, t) - (\mathbf x_1 - \mathbf x_0) \|^2$$
 
-    travelled at the constant velocity $\\dot{\\mathbf x}_t = \\mathbf x_1 - \\mathbf x_0$.
+    Draw noise $\mathbf x_0 \sim \mathcal N(0, I)$ and a data sample $\mathbf x_1$. The conditional
+    optimal-transport path joins them by the straight line $\mathbf x_t$, $t \in [0, 1]$, travelled at
+    the constant velocity $\dot{\mathbf x}_t = \mathbf x_1 - \mathbf x_0$. A network
+    $U_\theta(\mathbf x_t, t)$ regresses that velocity. Averaged over all pairs through a point, the
+    regression target is the velocity of the *marginal* flow, which carries the whole noise
+    distribution to the whole data distribution.
+    """),
+    md(r"""
+    ### Sampling and the clean estimate
 
-    **The loss.** A network $U_\\theta(\\mathbf x_t, t)$ regresses that velocity,
+    $$\mathbf x \leftarrow \mathbf x + \Delta t\, U_\theta(\mathbf x, t), \qquad
+    \hat{\mathbf x}_1 = \mathbf x_t + (1 - t)\, U_\theta(\mathbf x_t, t)$$
 
-    $$\\mathcal L = \\mathbb E_{t, \\mathbf x_0, \\mathbf x_1}\\,
-      \\| U_\\theta(\\mathbf x_t, t) - (\\mathbf x_1 - \\mathbf x_0) \\|^2 .$$
+    Sampling integrates $\dot{\mathbf x} = U_\theta(\mathbf x, t)$ from $t = 0$ to 1: Euler steps as
+    above, or the midpoint rule (two calls per step, second-order). At any step the **clean
+    estimate** $\hat{\mathbf x}_1$ is where the sample would land if the velocity stayed constant:
+    the model's current guess of the final garment. Completion (notebook 09) guides sampling
+    through it.
+    """),
+    md(r"""
+    ### Garments as sets
 
-    Averaged over all pairs through a point, the regression target is the velocity of the *marginal*
-    flow, which carries the whole noise distribution to the whole data distribution.
+    $$U_\theta(P\,\mathbf x, t) = P\,U_\theta(\mathbf x, t) \quad \text{for every permutation } P \text{ of the slots}$$
 
-    **Sampling** integrates $\\dot{\\mathbf x} = U_\\theta(\\mathbf x, t)$ from $t = 0$ to 1: Euler steps
-    $\\mathbf x \\leftarrow \\mathbf x + \\Delta t\\, U_\\theta(\\mathbf x, t)$, or the midpoint rule (two calls
-    per step, second-order). At any step the **clean estimate**
-
-    $$\\hat{\\mathbf x}_1 = \\mathbf x_t + (1 - t)\\, U_\\theta(\\mathbf x_t, t)$$
-
-    is where the sample would land if the velocity stayed constant: the model's current guess of the
-    final garment (completion, notebook 09, guides sampling through it).
-
-    **Sets.** A garment is a set of panel tokens padded to a fixed number of slots. The DiT has no
-    positional encoding, so permuting the slots permutes its output the same way: the order of the
-    panels means nothing. A sample first draws its panel count from the training garments'
-    distribution; attention is masked to that many slots, and the flow generates the panels, which
-    must fit together as one garment. (Generating the count too, through an *existence* channel on
-    every slot, drifted to about three times too many panels; the Discussion comes back to it.)
+    A garment is a set of panel tokens padded to a fixed number of slots. The DiT has no positional
+    encoding, so permuting the slots permutes its output the same way: the order of the panels means
+    nothing. A sample first draws its panel count from the training garments' distribution;
+    attention is masked to that many slots, and the flow generates the panels, which must fit
+    together as one garment.
     """),
     md("""
     ## Practical 1: flow matching on two moons
@@ -108,16 +112,16 @@ CELLS = [
     """),
     code("""
     from sewnb.core import config
-    from sewnb.core.report import format_table
     from sewnb.flow import tokens as TK
     from sewnb.flow.generate import load_flow, tokens_of_patterns
     from sewnb.pattern import load_pattern
     from sewnb.pattern.folders import find_specs
+    from sewnb.widgets.table import show
 
     bundle = load_flow("flow_tutorial")     # the flow, its token statistics and its VAE
     lay = bundle.layout
-    print(format_table([{"part": p, "channels": f"{lay.slice(p).start}..{lay.slice(p).stop - 1}",
-                         "size": lay.sizes[p]} for p in TK.PARTS]))
+    show([{"part": p, "channels": f"{lay.slice(p).start}..{lay.slice(p).stop - 1}", "size": lay.sizes[p]}
+          for p in TK.PARTS])
     print(f"{lay.dim} channels per token, {bundle.max_panels} slots per garment "
           "(the largest garment of the training data)")
     garments = [load_pattern(f) for f in find_specs(config.patterns_dir())[:6]]
@@ -236,31 +240,38 @@ CELLS = [
         res = json.loads(ev.read_text())
         keys = ("valid_share", "panel_count_tv", "family_tv", "cov", "mmd", "one_nna", "novelty")
         rows = [{"source": s, **{k: res.get(f"{s}/{k}") for k in keys}} for s in ("flow", "round trip", "random")]
-        print(format_table(rows))
+        show(rows)
     else:
         print("no stored evaluation; run python -m sewnb evaluate flow --data DIR --json", ev)
     """),
-    md("""
+    md(r"""
     ## Discussion
 
-    * **What the numbers say.** Validity is limited by the decoder first: the round-trip row (test
-      garments encoded and decoded, no generation at all) is the ceiling, because the VAE's edge
-      counts are often wrong and a fitted curve can make an outline cross itself. Generated
-      garments are compared with that ceiling, not with 100 %.
-    * **Panel count.** The count is drawn from the training distribution, so its total-variation
-      distance to the test set only measures sampling noise. The first design let the model
-      generate it: every slot in attention, an existence channel ±1 generated with the rest. On the
-      training paths it was right (the clean estimate counted 10.9 panels for 10.9 at t = 0.5), but
-      along its own sampling paths padding slots turned into panels one after another — 28 per
-      garment instead of 10. Weighting the padding slots' error fully halved that at 800 steps (15.6
-      against 29.2), still far off. Fixing the count first removes the problem; a learned count
-      would need a separate small model.
-    * **What the 2D toy hides.** Token channels have different meanings (shape latent, frame,
-      placement); they are standardised with training statistics so each counts about equally in
-      the loss. The quaternion's sign is fixed ($w \\ge 0$) so that one rotation has one token.
-    * **Scale.** The paper trains on GarmentCodeData (~115,000 garments) with a large DiT on GPUs;
-      the tutorial preset (1.9 M parameters) trains in about 20 minutes on two CPU cores. The
-      `paper` preset is sized for a GPU.
+    **What to take away.**
+
+    * Flow matching is regression: a network learns the velocity of straight noise-to-data paths,
+      and sampling integrates it. Nothing in the loss is adversarial or needs a likelihood.
+    * A garment is a *set*: no positional encoding, a mask over the real slots, and the order of the
+      panels means nothing.
+    * Token channels have different meanings (shape latent, frame, placement); they are
+      standardised with training statistics so each counts about equally in the loss. The
+      quaternion's sign is fixed ($w \ge 0$) so that one rotation has one token.
+    """),
+    md(r"""
+    **What fails, and why.**
+
+    * *Validity is limited by the decoder first.* The round-trip row (test garments encoded and
+      decoded, no generation at all) is the ceiling: the VAE's edge counts are often wrong and a
+      fitted curve can make an outline cross itself. Compare generated garments with that ceiling,
+      not with 100 %.
+    * *Generating the count is hard.* If every slot carries an existence channel generated with the
+      rest, padding slots turn into panels one after another along the model's own sampling paths,
+      although the count is right on the training paths. Drawing the count first avoids it; notebook
+      09 learns the count with a small separate model. The count's distance to the test set then only
+      measures sampling noise.
+    * *Scale.* The paper trains on GarmentCodeData (~115,000 garments) with a large DiT on GPUs; the
+      tutorial preset (1.9 M parameters) fits two CPU cores, and 1-NNA (84.5 %) says its samples are
+      still easy to tell from real ones. The `paper` preset is sized for a GPU.
     """),
     md(r"""
     ## Exercises

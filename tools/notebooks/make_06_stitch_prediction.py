@@ -23,46 +23,57 @@ CELLS = [
     import numpy as np
     import matplotlib.pyplot as plt
     import torch
-    from sewnb.core.report import format_table
+    from sewnb.widgets.table import show
     from sewnb.garments import sample_garment
     from sewnb.stitching import edge_set, stitch_scores
     """),
-    md("""
+    md(r"""
     ## Theory
 
-    **Edges in 3D.** Each panel is placed around the body by its rotation $R$ and translation $T$;
-    every edge $e$ is sampled at $N$ points along its arc, $\\{R\\,[x_k, y_k, 0]^\\top + T\\}_{k=1}^N$.
-    Sewn edges lie close together around the body, run along each other and have similar lengths
-    — but so do many edges that are not sewn (the two sides of a dart's neighbour, a hem next to a
-    cuff), so geometry alone is ambiguous.
+    ### Edges in 3D
 
-    **The model.** A point transformer turns each edge's points into a feature; self-attention over
-    all edges of the garment gives each edge a descriptor $\\mathbf f_e$ that knows its context. Two
-    heads read the descriptors:
+    $$\mathbf w_{e,k} = R\,[x_k, y_k, 0]^\top + T, \qquad k = 1, \dots, N$$
 
-    $$p^{\\text{sew}}_i = \\sigma\\big(\\mathcal H_{\\text{sew}}(\\mathbf f_i)\\big), \\qquad
-      \\ell_{ij} = \\mathcal G_{\\text{prime}}(\\mathbf f_i)^\\top \\, \\mathbf A \\,
-      \\mathcal G_{\\text{dual}}(\\mathbf f_j),$$
+    Each panel is placed around the body by its rotation $R$ and translation $T$; every edge $e$ is
+    sampled at $N$ points $(x_k, y_k)$ along its arc and carried into the world. Sewn edges lie close
+    together around the body, run along each other and have similar lengths, but so do many edges
+    that are not sewn (the two sides of a dart's neighbour, a hem next to a cuff), so geometry alone
+    is ambiguous.
+    """),
+    md(r"""
+    ### The model: a primal and a dual descriptor
 
-    with two MLPs $\\mathcal G$ and a learnable square matrix $\\mathbf A$. The *primal* descriptor
-    says what edge $i$ is; the *dual* one what its partner should look like (Jigsaw's
-    disentanglement). A symmetric score $\\mathbf f_i^\\top \\mathbf f_j$ would rate an edge highest
-    against edges like itself; a sleeve cap's partner is an armhole of a different shape.
+    $$p^{\text{sew}}_i = \sigma\big(\mathcal H_{\text{sew}}(\mathbf f_i)\big), \qquad
+      \ell_{ij} = \mathcal G_{\text{prime}}(\mathbf f_i)^\top \, \mathbf A \, \mathcal G_{\text{dual}}(\mathbf f_j)$$
 
-    **The loss** is binary cross-entropy on both heads,
+    A point transformer turns each edge's points into a feature; self-attention over all edges of the
+    garment gives each edge a descriptor $\mathbf f_e$ that knows its context. Two heads read it: the
+    sew head $\mathcal H_{\text{sew}}$, and a pair score through two MLPs $\mathcal G$ and a learnable
+    square matrix $\mathbf A$. The *primal* descriptor says what edge $i$ is; the *dual* one what its
+    partner should look like (Jigsaw's disentanglement). A symmetric score
+    $\mathbf f_i^\top \mathbf f_j$ would rate an edge highest against edges like itself, but a sleeve
+    cap's partner is an armhole of a different shape.
+    """),
+    md(r"""
+    ### The loss
 
-    $$\\mathcal L = \\sum_i \\mathrm{BCE}(p^{\\text{sew}}_i, l^{\\text{sew}}_i)
-      + \\sum_{i \\ne j} \\mathrm{BCE}(\\sigma(\\ell_{ij}), l^{\\text{pair}}_{ij}),$$
+    $$\mathcal L = \sum_i \mathrm{BCE}(p^{\text{sew}}_i, l^{\text{sew}}_i)
+      + \sum_{i \ne j} \mathrm{BCE}(\sigma(\ell_{ij}), l^{\text{pair}}_{ij})$$
 
-    (sewnb divides both sums by the garment's edge count).
+    Binary cross-entropy on both heads, against the labels $l$ of the true stitches (sewnb divides
+    both sums by the garment's edge count).
+    """),
+    md(r"""
+    ### From probabilities to stitches
 
-    **From probabilities to stitches.** $\\ell_{ij} \\ne \\ell_{ji}$, so the pair probability is
-    $P_{ij} = \\tfrac12(\\sigma(\\ell_{ij}) + \\sigma(\\ell_{ji}))$. Sewn edges ($p^{\\text{sew}} \\ge \\tau_s$)
-    and candidate pairs ($P \\ge \\tau_p$) are kept; an edge that several candidates rate as their best
-    partner, with matching total length, is a **one-to-many** match and is *flattened*: cut at its
-    partners' length fractions, each part sewn to one partner (GarmentCode's idea). The rest is
-    paired **one to one** by a maximum-weight matching on $\\log\\frac{P}{1-P}$, and each stitch is
-    oriented by which ends lie closer in 3D.
+    $$P_{ij} = \tfrac12\big(\sigma(\ell_{ij}) + \sigma(\ell_{ji})\big)$$
+
+    $\ell_{ij} \ne \ell_{ji}$, so the pair probability averages both directions. Sewn edges
+    ($p^{\text{sew}} \ge \tau_s$) and candidate pairs ($P \ge \tau_p$) are kept. An edge that several
+    candidates rate as their best partner, with matching total length, is a **one-to-many** match and
+    is *flattened*: cut at its partners' length fractions, each part sewn to one partner
+    (GarmentCode's idea). The rest is paired **one to one** by a maximum-weight matching on
+    $\log\frac{P}{1-P}$, and each stitch is oriented by which ends lie closer in 3D.
     """),
     md("""
     ## Practical 1: what the model sees
@@ -152,7 +163,7 @@ CELLS = [
     ax[1].plot([v["step"] for v in m["val"]], [v["val_sew_acc"] for v in m["val"]], "s-", label="sew / no sew")
     ax[1].set_ylim(0, 1); ax[1].set_xlabel("step"); ax[1].legend(); ax[1].set_title("validation accuracy")
     plt.tight_layout()
-    print("class balance of the training edges:", {k: round(v, 3) for k, v in m["class_balance"].items()})
+    show(m["class_balance"], "class balance of the training edges")
 
     torch.manual_seed(0)
     small = [edge_garment(sample_garment(np.random.default_rng([2031, i]))[0]) for i in range(6)]
@@ -184,7 +195,7 @@ CELLS = [
     rows = [{"method": name, **{k: v for k, v in stitch_scores(q, garment).items() if k in
              ("precision", "recall", "f1", "n_pred", "n_true")}}
             for name, q in (("model", learned), ("heuristic", baseline))]
-    print(format_table(rows))
+    show(rows)
     fig = plt.figure(figsize=(10, 4.5))
     from sewnb.pattern.export import plot_pattern_3d
     for k, (name, q) in enumerate((("true", garment), ("model", learned), ("heuristic", baseline))):
@@ -202,7 +213,7 @@ CELLS = [
 
     held_out = [sample_garment(np.random.default_rng([2030, i]))[0] for i in range(sewnb.by_mode(quick=6, full=40))]
     res = evaluate_stitch([(g, g) for g in held_out], model, pcfg, progress=False)
-    print(format_table(res["rows"]))
+    show(res["rows"])
     assert all(r["stitch_valid"] == 1.0 for r in res["rows"])
     sewnb.key("stitch F1 of the model on held-out generated garments", res["rows"][0]["f1"], "{:.3f}");
     """),
@@ -271,8 +282,8 @@ CELLS = [
     before = explorer.n_updates
     seam = garment.stitches[-1]
     w.children[0].value = es.index()[seam.b]      # what choosing it in the dropdown does
-    print(f"{explorer.state['edge']}: sewn p = {explorer.state['sew']:.2f}; partners",
-          [(k, round(p, 2)) for k, p in explorer.state["partners"]])
+    print(f"{explorer.state['edge']}: sewn p = {explorer.state['sew']:.2f}")
+    show([{"partner": f"{k[0]} · edge {k[1]}", "P": p} for k, p in explorer.state["partners"]], digits=2)
     assert explorer.n_updates == before + 1 and explorer.state["edge"] == tuple(seam.b)
     assert explorer.state["partners"][0][0] == tuple(seam.a), "the true partner should come first"
     """),
@@ -293,33 +304,37 @@ CELLS = [
             for meth in ("model", "heuristic"):
                 rows.append({"set": name[5:], "method": meth, **{k: d.get(f"{meth}/{k}") for k in
                              ("garments", "precision", "recall", "f1", "stitch_valid", "s_per_garment")}})
-    print(format_table(rows) if rows else "no stored evaluation")
+    show(rows) if rows else print("no stored evaluation")
     """),
-    md("""
+    md(r"""
     ## Discussion
 
-    * **What learning adds.** The baseline's rules are fixed by hand: a seam is near, parallel and
-      of similar length. The model learns the exceptions from data — gathered seams whose edges
-      differ in length, sleeves placed a few centimetres off their armholes, the gores of a circle
-      skirt where the second neighbour can be nearer than the first — and, through attention,
-      which of several near edges is already taken.
-    * **Decoded edges.** Scores on round-trip edges are lower for both predictors: the VAE's edge
-      counts are often wrong, so a seam can only be recovered partly or by splitting edges. The
-      stitch model was trained on such edges, which is what lets it see a seam across a lost
-      corner; it stays well above the baseline there.
-    * **Real garments.** On GarmentCodeData's own garments (never trained on) the model falls
-      *below* the baseline: it has learned the layouts of sewnb's generator, and real garments sit
-      differently (about 14 cm lower on average, sleeves farther out) and have structures the
-      generator never makes (inserted godet panels, strapless bodices, other darts). On 200 real
-      garments its recall is 0.77 on darts and 0.56 on the other seams, against 1.00 and 0.73 for
-      the baseline, whose fixed rules do not depend on the layout. Training data that covers the
-      real distribution — GarmentCodeData itself, at the paper's scale — is the remedy; the
-      placement augmentation here narrows the gap only a little.
-    * **Why flatten.** GarmentCode and every simulator in this tutorial sew exactly one edge to
-      one edge. Generated panels do not promise that their edges line up one to one, so the
-      one-to-many matches the model finds are cut at the partners' length fractions.
-    * **Scale.** The paper trains on GarmentCodeData with larger networks on GPUs; the tutorial
-      preset trains in about 15 minutes on a laptop CPU. The `paper` preset is sized for a GPU.
+    **What to take away.**
+
+    * A stitch is a decision about a *pair* of edges, so the model scores pairs, asymmetrically: what
+      an edge is, against what its partner should look like.
+    * *What learning adds.* The baseline's rules are fixed by hand: a seam is near, parallel and of
+      similar length. The model learns the exceptions from data (gathered seams whose edges differ in
+      length, sleeves placed a few centimetres off their armholes, circle-skirt gores where the second
+      neighbour can be nearer than the first) and, through attention, which of several near edges is
+      already taken.
+    * *Why flatten.* GarmentCode and every simulator in this tutorial sew exactly one edge to one
+      edge. Generated panels do not promise that their edges line up one to one, so one-to-many
+      matches are cut at the partners' length fractions.
+    """),
+    md(r"""
+    **What fails, and why.**
+
+    * *Decoded edges.* Scores on round-trip edges are lower for both predictors: the VAE's edge counts
+      are often wrong, so a seam can only be recovered partly or by splitting edges. The model was
+      trained on such edges, which is what lets it see a seam across a lost corner.
+    * *Real garments.* On GarmentCodeData's own garments (never trained on) the model falls *below*
+      the baseline: it has learned the layouts of sewnb's generator, and real garments sit
+      differently (lower on the body, sleeves farther out) and have structures the generator never
+      makes (godets, strapless bodices, other darts). The baseline's fixed rules do not depend on the
+      layout. Training data that covers the real distribution, GarmentCodeData itself at the paper's
+      scale, is the remedy (`benchmarks/RESULTS.md`, *Stitch prediction*).
+    * *Scale.* The paper trains larger networks on GPUs; the `paper` preset is sized for one.
     """),
     md("""
     ## Exercises

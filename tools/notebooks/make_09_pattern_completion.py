@@ -29,39 +29,48 @@ CELLS = [
     from sewnb.flow.generate import load_flow
     from sewnb.learn.data import GCDDataset
     from sewnb.widgets.complete import draw_completion
+    from sewnb.widgets.table import show
     """),
-    md("""
+    md(r"""
     ## Theory
 
-    **Latent recovery.** A given panel is an outline $\\mathcal C$ (a polyline in cm, or the border of a
-    drawn mask). Its latent is the one whose decoded signed distance vanishes on the outline,
+    ### Latent recovery
 
-    $$\\mathbf z^* = \\arg\\min_{\\mathbf z} \\sum_{\\mathbf x \\in \\mathcal C} d_c(\\mathbf x, \\mathbf z)^2 + \\lambda_z \\|\\mathbf z\\|_2 ,$$
+    $$\mathbf z^* = \arg\min_{\mathbf z} \sum_{\mathbf x \in \mathcal C} d_c(\mathbf x, \mathbf z)^2
+     + \sum_{\mathbf q \in Q} \big(d_c(\mathbf q, \mathbf z) - s_{\mathcal C}(\mathbf q)\big)^2 + \lambda_z \|\mathbf z\|_2$$
 
-    found by Adam from the mean training latent. Points *on* $\\mathcal C$ do not say which side is
-    inside, so sewnb adds the outline's own signed distance $s_{\\mathcal C}$ at points $Q$ around it,
-    $\\sum_{\\mathbf q \\in Q} (d_c(\\mathbf q, \\mathbf z) - s_{\\mathcal C}(\\mathbf q))^2$ — no information beyond
-    $\\mathcal C$, only its inside. When the panel's corners are known, the endpoint field $d_p$ gets
-    the same kind of term.
+    A given panel is an outline $\mathcal C$ (a polyline in cm, or the border of a drawn mask). Its
+    latent is the one whose decoded signed distance vanishes on the outline (the first term, the
+    paper's), found by Adam from the mean training latent. Points *on* $\mathcal C$ do not say which
+    side is inside, so sewnb adds the outline's own signed distance $s_{\mathcal C}$ at points $Q$
+    around it (the second term): no information beyond $\mathcal C$, only its inside. When the
+    panel's corners are known, the endpoint field $d_p$ gets the same kind of term.
+    """),
+    md(r"""
+    ### Guided sampling (FlowChef, Patel et al. 2025)
 
-    **Guided sampling** (FlowChef, Patel et al. 2025). The given panels sit in the first $m$ slots of a
-    garment of $n$ slots (the DiT has no positional encoding, so which slots does not matter). At
-    every Euler step, with $v = U_\\theta(X_t, t)$ evaluated once and held fixed,
+    $$\hat X_1 = X_t + (1 - t)\, v, \qquad X_t^* = \arg\min_{X_t} \sum_{i=1}^m \| z_{i,\hat X_1} - \mathbf z_i^* \|_2,
+    \qquad X_{t+\Delta t} = X_t^* + \Delta t\, v$$
 
-    $$\\hat X_1 = X_t + (1 - t)\\, v, \\qquad X_t^* = \\arg\\min_{X_t} \\sum_{i=1}^m \\| z_{i,\\hat X_1} - \\mathbf z_i^* \\|_2 ,$$
+    The given panels sit in the first $m$ slots of a garment of $n$ slots (the DiT has no positional
+    encoding, so which slots does not matter). At every Euler step the velocity
+    $v = U_\theta(X_t, t)$ is evaluated once and held fixed; because $v$ is fixed,
+    $\partial \hat X_1 / \partial X_t = I$, so the gradient steps need no backpropagation through the
+    network. Only the given slots are moved; the free slots respond through attention at the next
+    velocity evaluation. When a given panel's frame and 3D placement are known (a panel of a
+    GarmentCode spec), they are guided the same way; a drawn mask gives only its shape and size.
+    """),
+    md(r"""
+    ### The panel count
 
-    then $X_{t+\\Delta t} = X_t^* + \\Delta t\\, v$. Because $v$ is fixed, $\\partial \\hat X_1 / \\partial X_t = I$:
-    the gradient steps need no backpropagation through the network. Only the given slots are
-    moved; the free slots respond through attention at the next velocity evaluation. When a given
-    panel's frame and 3D placement are known (a panel of a GarmentCode spec), they are guided the
-    same way; a drawn mask gives only its shape and size.
+    $$n \sim p(n \mid \text{given panels})$$
 
-    **The panel count** is not given by a subset of panels: a sleeve belongs to a top of 6 panels or a
-    dress of 14. The flow model draws its count before it samples, so completion needs
-    $p(n \mid \text{given panels})$: a small permutation-invariant network (DeepSets) trained on
-    random subsets of the flow's training garments reads the given panels' frames and 3D
-    placements and returns it (`sewnb.completion.count`, `python -m sewnb train count`). The
-    evaluation compares it with two rules that need no training.
+    A subset of panels does not give the count: a sleeve belongs to a top of 6 panels or a dress of
+    14. The flow model draws its count before it samples, so completion needs the distribution above:
+    a small permutation-invariant network (DeepSets) trained on random subsets of the flow's training
+    garments reads the given panels' frames and 3D placements and returns it
+    (`sewnb.completion.count`, `python -m sewnb train count`). The evaluation compares it with two
+    rules that need no training.
     """),
     md("""
     ## Practical 1: recover a panel's latent from its outline
@@ -85,8 +94,8 @@ CELLS = [
     iou_rec = CE.latent_ious(bundle.vae, rec.z, rec.frames, panels)
     iou_enc = CE.latent_ious(bundle.vae, z_enc, frames_enc, panels)
     iou_mean = CE.latent_ious(bundle.vae, np.tile(mean_latent(bundle), (3, 1)), rec.frames, panels)
-    for p, a, b, c in zip(panels, iou_mean, iou_rec, iou_enc):
-        print(f"{p.name:14s} IoU  mean latent {a:.3f}   recovered {b:.3f}   encoder {c:.3f}")
+    show([{"panel": p.name, "IoU, mean latent": a, "IoU, recovered": b, "IoU, encoder": c}
+          for p, a, b, c in zip(panels, iou_mean, iou_rec, iou_enc)])
     assert rec.loss[-1] < 0.5 * rec.loss[0] and np.mean(iou_rec) > np.mean(iou_mean)
     sewnb.key("recovered IoU (3 panels)", float(np.mean(iou_rec)), "{:.3f}")
     """),
@@ -244,11 +253,10 @@ CELLS = [
     """),
     code("""
     # NBVAL_IGNORE_OUTPUT
-    from sewnb.core.report import format_table
     live = CE.evaluate_complete(bundle, sewnb.data_dir() / "patterns", n=sewnb.by_mode(quick=1, full=3), ms=(2,),
                                 progress=False)
     cols = ("method", "cases", "fidelity", "count", "missing_iou", "valid", "seconds")
-    print(format_table([{c: r[c] for c in cols} for r in live["rows"] if r["m"] == "all"]))
+    show([{c: r[c] for c in cols} for r in live["rows"] if r["m"] == "all"])
     """),
     code("""
     # NBVAL_IGNORE_OUTPUT
@@ -258,31 +266,37 @@ CELLS = [
         d = json.loads(stored.read_text())
         groups = list(dict.fromkeys(k.split("/")[0] for k in d if k.startswith("m=")))
         cols = ("cases", "fidelity", "count", "missing_iou", "valid", "dsr", "seconds")
-        print(format_table([{"group": g, **{c: d.get(f"{g}/{c}") for c in cols}} for g in groups]))
+        show([{"group": g, **{c: d.get(f"{g}/{c}") for c in cols}} for g in groups])
     else:
         print("no stored evaluation")
     """),
-    md("""
+    md(r"""
     ## Discussion
 
-    * **Recovery is bounded by the VAE.** The recovered latent decodes about as well as the
-      encoder's own latent: both are limited by what the decoder can draw (notebook 03). A latent
-      recovered from the outline alone tends to grow a second zero level elsewhere in the square;
-      the outline's own signed distance around it removes that.
-    * **Guidance holds the given panels**, by construction of the last step: there $\\hat X_1$ *is*
-      the sample. Whether the *rest* of the garment fits them is up to the flow: the free slots
-      see the given ones only through attention.
-    * **The panel count** is the hardest part: a front bodice belongs to a top, a dress or a
-      jumpsuit, with very different counts, and one given panel rarely says which. The learned
-      count model gets it right far more often than the untrained rules; the `guided_true_n` rows
-      show how much is left to gain there.
-    * **A completion is not yet a garment.** The stitch model finds about one seam per panel on
-      completions (more than two on real garments): the completed panels do not line up edge to
-      edge with the given ones, so in the stored run none of the draped completions stays on the
-      body. Better flows — conditioned on subsets during training, on more data — are the remedy.
-    * **Retrieval** is a strong baseline on generated data, whose garments come from a small set of
-      parametric designs: the nearest training garment often *is* a close copy. Its weakness is
-      what it cannot do — a panel it has never seen gets the nearest old garment, never a new one.
+    **What to take away.**
+
+    * Completion needs no new network for the panels: the unconditional flow, steered at every step
+      through its clean estimate, keeps the given panels and fills in the rest.
+    * *Recovery is bounded by the VAE.* The recovered latent decodes about as well as the encoder's
+      own: both are limited by what the decoder can draw (notebook 03). A latent recovered from the
+      outline alone can grow a second zero level elsewhere in the square; the outline's signed
+      distance around it removes that.
+    * *Guidance holds the given panels*, by construction of the last step, where $\hat X_1$ *is* the
+      sample. Whether the *rest* of the garment fits them is up to the flow: the free slots see the
+      given ones only through attention.
+    """),
+    md(r"""
+    **What fails, and why.**
+
+    * *The panel count* is the hardest part: a front bodice belongs to a top, a dress or a jumpsuit,
+      and one given panel rarely says which. The learned count beats the untrained rules; the
+      `guided_true_n` rows show how much is left to gain.
+    * *A completion is not yet a garment.* The completed panels do not line up edge to edge with the
+      given ones, so the stitch model finds about one seam per panel, and the draped completions
+      slide off the body. Flows conditioned on subsets during training, on more data, are the remedy.
+    * *Retrieval is a strong baseline* on generated data, whose garments come from a few parametric
+      designs: the nearest training garment often *is* a close copy. It cannot make anything new: a
+      panel it has never seen gets the nearest old garment.
     """),
     md(r"""
     ## Exercises
