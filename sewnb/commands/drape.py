@@ -171,11 +171,32 @@ def read_rows(rows_dir) -> list[dict]:
     return rows
 
 
-def run(args) -> int:
+def drape_all(specs, body_spec, cfg_kw: dict, out=None, rows_dir=None, workers: int = 1, resume: bool = True,
+              desc: str = "drape") -> list[dict]:
+    """Drape every spec of ``specs`` (in ``workers`` processes) with ``DrapeConfig(**cfg_kw)`` on the
+    body ``body_spec``; returns one row per spec, in order. Rows an earlier run with the same
+    configuration left in ``rows_dir`` are reused (``resume``); meshes go to ``out`` when given."""
     import multiprocessing as mp
 
     from tqdm.auto import tqdm
 
+    run_key = _run_key(body_spec, cfg_kw)  # once: it reads the drape code's sources
+    done = {}
+    if rows_dir is not None and resume:
+        done = {i: r for i, s in enumerate(specs) if (r := saved_row(rows_dir, s, run_key)) is not None}
+        if done:
+            print(f"resuming: {len(done)} of {len(specs)} samples were draped with this configuration in {rows_dir}")
+    jobs = [(str(s), body_spec, cfg_kw, out, rows_dir, run_key) for i, s in enumerate(specs) if i not in done]
+    if workers > 1 and len(jobs) > 1:
+        with mp.get_context("spawn").Pool(workers) as pool:
+            new = list(tqdm(pool.imap(_work, jobs), total=len(jobs), desc=desc))
+    else:
+        new = [_work(j) for j in tqdm(jobs, desc=desc)]
+    it = iter(new)
+    return [done[i] if i in done else next(it) for i in range(len(specs))]
+
+
+def run(args) -> int:
     from ..core import config
     from ..core.errors import ConfigError
     from ..core.report import emit
@@ -215,21 +236,8 @@ def run(args) -> int:
     if args.weld_distance is not None:
         cfg_kw["weld_distance"] = args.weld_distance
     drape_body(["pant"], body, DrapeConfig(**cfg_kw).pants_apart).grid(1.0)  # the body a garment with pants gets
-    run_key = _run_key(args.body, cfg_kw)  # once: it reads the drape code's sources
     rows_dir = args.rows if args.rows is not None else args.out
-    done = {}
-    if rows_dir is not None and not args.no_resume:
-        done = {i: r for i, s in enumerate(specs) if (r := saved_row(rows_dir, s, run_key)) is not None}
-        if done:
-            print(f"resuming: {len(done)} of {len(specs)} samples were draped with this configuration in {rows_dir}")
-    jobs = [(str(s), args.body, cfg_kw, args.out, rows_dir, run_key) for i, s in enumerate(specs) if i not in done]
-    if args.workers > 1:
-        with mp.get_context("spawn").Pool(args.workers) as pool:
-            new = list(tqdm(pool.imap(_work, jobs), total=len(jobs), desc="drape"))
-    else:
-        new = [_work(j) for j in tqdm(jobs, desc="drape")]
-    it = iter(new)
-    rows = [done[i] if i in done else next(it) for i in range(len(specs))]
+    rows = drape_all(specs, args.body, cfg_kw, args.out, rows_dir, args.workers, resume=not args.no_resume)
     table = [table_row(r) for r in rows]
     s = summarize(rows)
     if not args.quiet:

@@ -11,6 +11,13 @@ maps a noisy set ``x_t`` (B, N, D), the flow time ``t`` (B,) and an optional glo
 * **The condition** ``c`` is the timestep embedding (sinusoidal features of ``1000 t``, then a
   two-layer MLP), plus a linear embedding of ``cond`` when ``cond_dim > 0`` (e.g. an image
   embedding for estimation, paper 4.1). ``cond=None`` leaves that term out.
+* **An image** (paper 4.1): ``patches`` (B, P, patch_dim), an image's pixel-level patch tokens,
+  are lifted to ``width`` channels and *concatenated* with the panel tokens, so self-attention
+  mixes panels and image patches in every block (the patches are updated too; only the panel
+  slots are read out). ``context`` (B, G, context_dim), the image's global embedding as G tokens,
+  enters every block through a *cross-attention* branch after self-attention (as in PixArt-α;
+  Chen et al. 2023): the panel slots query it, its output projection starts at zero. Either
+  needs ``patch_dim`` / ``context_dim`` > 0 in the config.
 * **adaLN-Zero.** Every block normalises its input by a LayerNorm without affine parameters and
   takes the shift, scale and gate of its attention and MLP branches from ``Linear(SiLU(c))``.
   That linear layer starts at zero, so every gate is zero and every block starts as the identity;
@@ -43,6 +50,8 @@ class DiTConfig:
     heads: int = 4
     mlp_ratio: float = 4.0
     cond_dim: int = 0          # size of a global condition vector; 0: unconditional
+    patch_dim: int = 0         # channels of image patch tokens joining self-attention; 0: none
+    context_dim: int = 0       # channels of global-embedding tokens read by cross-attention; 0: none
 
     def __post_init__(self):
         for name in ("token_dim", "width", "depth", "heads"):
@@ -52,8 +61,9 @@ class DiTConfig:
             raise ConfigError(f"DiT width {self.width} is not divisible by heads {self.heads}")
         if self.mlp_ratio <= 0:
             raise ConfigError(f"DiT mlp_ratio must be positive, got {self.mlp_ratio!r}")
-        if self.cond_dim < 0:
-            raise ConfigError(f"DiT cond_dim must be >= 0, got {self.cond_dim!r}")
+        for name in ("cond_dim", "patch_dim", "context_dim"):
+            if int(getattr(self, name)) < 0:
+                raise ConfigError(f"DiT {name} must be >= 0, got {getattr(self, name)!r}")
 
     @classmethod
     def from_dict(cls, d: dict) -> DiTConfig:
@@ -113,11 +123,35 @@ class Attention(nn.Module):
         return self.proj(out.transpose(1, 2).reshape(B, N, W))
 
 
-class DiTBlock(nn.Module):
-    """Attention and MLP branches, each ``x + gate * f(modulate(LayerNorm(x), shift, scale))`` (adaLN-Zero)."""
+class CrossAttention(nn.Module):
+    """Multi-head attention of the slots (queries) over ``context`` tokens (keys and values); the
+    output projection starts at zero, so the branch starts switched off."""
 
-    def __init__(self, width: int, heads: int, mlp_ratio: float = 4.0):
+    def __init__(self, width: int, context_dim: int, heads: int):
         super().__init__()
+        self.heads = heads
+        self.q = nn.Linear(width, width)
+        self.kv = nn.Linear(context_dim, 2 * width)
+        self.proj = nn.Linear(width, width)
+
+    def forward(self, x: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        B, N, W = x.shape
+        H = self.heads
+        q = self.q(x).view(B, N, H, W // H).transpose(1, 2)
+        k, v = self.kv(context).view(B, context.shape[1], 2, H, W // H).permute(2, 0, 3, 1, 4)
+        out = F.scaled_dot_product_attention(q, k, v)
+        return self.proj(out.transpose(1, 2).reshape(B, N, W))
+
+
+class DiTBlock(nn.Module):
+    """Attention and MLP branches, each ``x + gate * f(modulate(LayerNorm(x), shift, scale))``
+    (adaLN-Zero); with ``context_dim`` > 0 a cross-attention branch ``x + cross(LayerNorm(x), context)``
+    sits between them."""
+
+    def __init__(self, width: int, heads: int, mlp_ratio: float = 4.0, context_dim: int = 0):
+        super().__init__()
+        self.cross = CrossAttention(width, context_dim, heads) if context_dim > 0 else None
+        self.norm_c = nn.LayerNorm(width, eps=1e-6) if context_dim > 0 else None
         hidden = int(width * mlp_ratio)
         self.norm1 = nn.LayerNorm(width, elementwise_affine=False, eps=1e-6)
         self.attn = Attention(width, heads)
@@ -125,9 +159,12 @@ class DiTBlock(nn.Module):
         self.mlp = nn.Sequential(nn.Linear(width, hidden), nn.GELU(approximate="tanh"), nn.Linear(hidden, width))
         self.adaLN_modulation = nn.Sequential(nn.SiLU(), nn.Linear(width, 6 * width))
 
-    def forward(self, x: torch.Tensor, c: torch.Tensor, key_mask: torch.Tensor | None = None) -> torch.Tensor:
+    def forward(self, x: torch.Tensor, c: torch.Tensor, key_mask: torch.Tensor | None = None,
+                context: torch.Tensor | None = None) -> torch.Tensor:
         shift_a, scale_a, gate_a, shift_m, scale_m, gate_m = self.adaLN_modulation(c).chunk(6, dim=-1)
         x = x + gate_a.unsqueeze(1) * self.attn(modulate(self.norm1(x), shift_a, scale_a), key_mask)
+        if self.cross is not None and context is not None:
+            x = x + self.cross(self.norm_c(x), context)
         return x + gate_m.unsqueeze(1) * self.mlp(modulate(self.norm2(x), shift_m, scale_m))
 
 
@@ -146,7 +183,7 @@ class FinalLayer(nn.Module):
 
 
 class DiT(nn.Module):
-    """``DiT(cfg)(x (B,N,D), t (B,), mask=None, cond=None) -> velocity (B,N,D)``."""
+    """``DiT(cfg)(x (B,N,D), t (B,), mask=None, cond=None, patches=None, context=None) -> velocity (B,N,D)``."""
 
     def __init__(self, cfg: DiTConfig):
         super().__init__()
@@ -155,7 +192,8 @@ class DiT(nn.Module):
         self.x_embedder = nn.Linear(cfg.token_dim, W)
         self.t_embedder = TimestepEmbedder(W)
         self.cond_embedder = nn.Linear(cfg.cond_dim, W) if cfg.cond_dim > 0 else None
-        self.blocks = nn.ModuleList([DiTBlock(W, cfg.heads, cfg.mlp_ratio) for _ in range(cfg.depth)])
+        self.patch_embedder = nn.Linear(cfg.patch_dim, W) if cfg.patch_dim > 0 else None
+        self.blocks = nn.ModuleList([DiTBlock(W, cfg.heads, cfg.mlp_ratio, cfg.context_dim) for _ in range(cfg.depth)])
         self.final_layer = FinalLayer(W, cfg.token_dim)
         self.initialize_weights()
 
@@ -169,7 +207,8 @@ class DiT(nn.Module):
         for lin in (self.t_embedder.mlp[0], self.t_embedder.mlp[2]):
             nn.init.normal_(lin.weight, std=0.02)
         for layer in [b.adaLN_modulation[-1] for b in self.blocks] + [self.final_layer.adaLN_modulation[-1],
-                                                                      self.final_layer.linear]:
+                                                                      self.final_layer.linear] + \
+                [b.cross.proj for b in self.blocks if b.cross is not None]:
             nn.init.zeros_(layer.weight)
             nn.init.zeros_(layer.bias)
 
@@ -178,7 +217,8 @@ class DiT(nn.Module):
         return sum(p.numel() for p in self.parameters())
 
     def forward(self, x: torch.Tensor, t: torch.Tensor, mask: torch.Tensor | None = None,
-                cond: torch.Tensor | None = None) -> torch.Tensor:
+                cond: torch.Tensor | None = None, patches: torch.Tensor | None = None,
+                context: torch.Tensor | None = None) -> torch.Tensor:
         B, N, D = x.shape
         if D != self.cfg.token_dim:
             raise ConfigError(f"DiT expects tokens of {self.cfg.token_dim} channels, got {D}")
@@ -193,10 +233,16 @@ class DiT(nn.Module):
         if mask is not None:
             mask = mask.to(torch.bool).reshape(B, N)
             key_mask = mask | ~mask.any(dim=1, keepdim=True)  # a garment without real slots attends to all
+        if (patches is not None and self.patch_embedder is None) or (context is not None and self.cfg.context_dim == 0):
+            raise ConfigError("image patches or a context were given to a DiT built without patch_dim / context_dim")
         h = self.x_embedder(x)
+        if patches is not None:  # image patch tokens join the panel slots in self-attention
+            h = torch.cat([h, self.patch_embedder(patches)], dim=1)
+            if key_mask is not None:
+                key_mask = torch.cat([key_mask, key_mask.new_ones(B, patches.shape[1])], dim=1)
         for block in self.blocks:
-            h = block(h, c, key_mask)
-        out = self.final_layer(h, c)
+            h = block(h, c, key_mask, context)
+        out = self.final_layer(h[:, :N], c)
         if mask is not None:
             out = out.masked_fill(~mask.unsqueeze(-1), 0.0)
         return out
@@ -207,4 +253,5 @@ def build_dit(config: dict) -> DiT:
     return DiT(DiTConfig.from_dict(config.get("model", config)))
 
 
-__all__ = ["DiTConfig", "TimestepEmbedder", "Attention", "DiTBlock", "FinalLayer", "DiT", "build_dit", "modulate"]
+__all__ = ["DiTConfig", "TimestepEmbedder", "Attention", "CrossAttention", "DiTBlock", "FinalLayer", "DiT", "build_dit",
+           "modulate"]

@@ -1,0 +1,71 @@
+"""``python -m sewnb pairs --data DIR --out OUT``: build the (image, pattern) pairs of estimation.
+
+Every garment of ``--data`` is draped on the default body (in ``--workers`` processes; the drape
+rows and meshes go to ``OUT/drapes`` and are reused by a later run with the same settings, so a
+killed run resumes), each garment that passes the draping-success checks is rendered into a view
+sheet, and ``OUT`` becomes a GCD-layout folder of pairs with the source folder's split
+(:mod:`sewnb.estimation.pairs`). The table reports the set's draping success and what was left out.
+"""
+from __future__ import annotations
+
+
+def register(sub):
+    from ._common import add_json_option
+
+    p = sub.add_parser("pairs", help="drape and render a folder of garments into (image, pattern) pairs")
+    p.add_argument("--data", required=True, help="GCD-layout folder of garments (with a split file)")
+    p.add_argument("--out", required=True, help="pair folder to write (and resume)")
+    p.add_argument("--workers", type=int, default=1, help="parallel drape processes")
+    p.add_argument("--limit", type=int, default=None, help="only the first N garments (sorted)")
+    p.add_argument("--size", type=int, default=128, help="pixels per view side (a multiple of 16)")
+    p.add_argument("--resolution", type=float, default=2.0, help="drape triangle size, cm")
+    p.add_argument("--max-frames", type=int, default=800, help="drape frame budget")
+    add_json_option(p)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import time
+    from collections import Counter
+
+    from ..core import config
+    from ..core.errors import ConfigError
+    from ..core.report import emit
+    from ..estimation.pairs import render_pairs, write_split
+    from ..sim.body import drape_body, load_body
+    from ..sim.config import DrapeConfig
+    from ..sim.dsr import summarize
+    from .drape import MIN_RESOLUTION_CM, drape_all, drape_specs
+
+    config.setup(0, verbose=False)
+    for name in ("limit", "workers", "max_frames"):
+        if getattr(args, name) is not None and getattr(args, name) < 1:
+            raise ConfigError(f"--{name.replace('_', '-')} must be at least 1, got {getattr(args, name)}")
+    if args.size < 16 or args.size % 16:
+        raise ConfigError(f"--size must be a positive multiple of 16, got {args.size}")
+    if not MIN_RESOLUTION_CM <= args.resolution < float("inf"):
+        raise ConfigError(f"--resolution must be at least {MIN_RESOLUTION_CM} cm, got {args.resolution}")
+    from pathlib import Path
+
+    out = Path(args.out)
+    specs = drape_specs(args.data)[: args.limit]
+    cfg_kw = {"resolution": args.resolution, "max_frames": args.max_frames}
+    body = load_body(None)
+    body.grid(1.0)
+    drape_body(["pant"], body, DrapeConfig(**cfg_kw).pants_apart).grid(1.0)
+    t0 = time.time()
+    rows = drape_all(specs, None, cfg_kw, out / "drapes", out / "drapes", args.workers)
+    t_drape = time.time() - t0
+    kept = render_pairs(rows, specs, out, None, DrapeConfig(**cfg_kw).pants_apart, args.size)
+    split = write_split(args.data, out, kept)
+    s = summarize(rows)
+    fails = Counter(k for r in rows for k in r.get("failures", []))
+    table = [{"item": "garments", "value": len(rows)}, {"item": "draped (kept)", "value": len(kept)},
+             {"item": "draping success", "value": round(s["dsr"], 3)}]
+    table += [{"item": f"left out: {k}", "value": v} for k, v in sorted(fails.items())]
+    table += [{"item": f"pairs in {k}", "value": len(v)} for k, v in split.items()]
+    table += [{"item": "drape wall time, s", "value": round(t_drape, 1)},
+              {"item": "median drape, s", "value": round(s.get("seconds_median", float("nan")), 1)}]
+    emit(table, f"pairs: {args.data} -> {out} ({args.workers} workers, {args.resolution} cm, "
+                f"at most {args.max_frames} frames)", json_path=args.json, key="item")
+    return 0
