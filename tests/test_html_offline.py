@@ -5,6 +5,7 @@ its output) goes through ``python -m sewnb tutorial``; its page opens in headles
 every host unresolvable (``helpers/chromium_page.py``). Pages that ``make tutorial`` built in
 ``build/notebooks/`` get the same checks and a full-page screenshot in ``build/screenshots/``.
 """
+import json
 import sys
 from pathlib import Path
 
@@ -14,6 +15,7 @@ sys.path.insert(0, str(Path(__file__).parent / "helpers"))
 from chromium_page import chromium, probe, screenshot, web_references  # noqa: E402
 
 from sewnb.cli import main  # noqa: E402
+from sewnb.commands.tutorial import WIDGET_VIEW  # noqa: E402
 from tools.nbtools import code, md, write_notebook  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -63,4 +65,10 @@ def test_a_tutorial_page_shows_math_and_widgets_offline(tmp_path):
 def test_built_pages_offline(page):
     r = check_page(page)
     assert "SEWNB-KEY" not in page.read_text(), f"{page.name} shows SEWNB-KEY lines"
+    executed = page.with_suffix(".ipynb")
+    if executed.is_file():  # no stray Out[]: a cell's value shows only when it is a widget
+        nb = json.loads(executed.read_text())
+        stray = [i for i, c in enumerate(nb["cells"]) for o in c.get("outputs", [])
+                 if o["output_type"] == "execute_result" and WIDGET_VIEW not in o["data"]]
+        assert not stray, f"{executed.name}: cells {stray} show an Out[] value"
     screenshot(page, ROOT / "build" / "screenshots" / (page.stem + ".png"), r["height"])

@@ -128,3 +128,12 @@ def test_numbers_are_not_printed_as_raw_dicts_or_text_tables(path):
         for bad in ("print({", "print(format_table", "print(json.dumps"):
             assert bad not in src, (
                 f"{path.name}: code cell {i} uses {bad}...): show numbers with sewnb.widgets.table.show")
+
+
+@pytest.mark.parametrize("path", FILES, ids=[f.name for f in FILES])
+def test_a_cell_ending_in_sewnb_key_shows_no_out(path):
+    for i, c in enumerate(code_cells(load(path))):
+        last = "".join(c["source"]).rstrip().splitlines()[-1:] or [""]
+        if last[0].lstrip().startswith("sewnb.key("):
+            assert last[0].rstrip().endswith(";"), (
+                f"{path.name}: code cell {i} ends in sewnb.key(...) without ';' (its value would show as Out[])")

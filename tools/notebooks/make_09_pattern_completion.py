@@ -97,7 +97,7 @@ CELLS = [
     show([{"panel": p.name, "IoU, mean latent": a, "IoU, recovered": b, "IoU, encoder": c}
           for p, a, b, c in zip(panels, iou_mean, iou_rec, iou_enc)])
     assert rec.loss[-1] < 0.5 * rec.loss[0] and np.mean(iou_rec) > np.mean(iou_mean)
-    sewnb.key("recovered IoU (3 panels)", float(np.mean(iou_rec)), "{:.3f}")
+    sewnb.key("recovered IoU (3 panels)", float(np.mean(iou_rec)), "{:.3f}");
     """),
     code("""
     from sewnb.implicit.fields import PanelFrame
