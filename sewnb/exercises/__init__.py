@@ -13,7 +13,7 @@ yet* or a hint naming what is wrong (a shape, a sign, a constant factor, a known
 showing the expected values. With ``SEWNB_SOLUTIONS=1`` in the environment (``make
 test-notebooks`` sets it) :func:`fill` returns the reference solution and :func:`check` raises on
 anything but *right*, so running the notebooks tests the checkers. One module per notebook
-(``ex00`` ... ``ex07``, ``ex09``) registers its exercises with :func:`register`.
+(``ex00`` ... ``ex10``) registers its exercises with :func:`register`.
 """
 from __future__ import annotations
 
@@ -44,7 +44,7 @@ ENV_FLAG = "SEWNB_SOLUTIONS"
 
 def _load() -> None:
     if not REGISTRY:
-        from . import ex00, ex01, ex02, ex03, ex04, ex05, ex06, ex07, ex09  # noqa: F401  (they register)
+        from . import ex00, ex01, ex02, ex03, ex04, ex05, ex06, ex07, ex08, ex09, ex10  # noqa: F401  (they register)
 
 
 def get(exercise_id: str) -> Exercise:
