@@ -20,10 +20,10 @@ register(Exercise(
     "08.1", "A garment's Panel IoU: the matched pairs' IoUs summed, over max(#predicted, #true) panels.",
     _iou_given, _iou, close_to("the garment's Panel IoU", rtol=1e-9),
     mistakes=(
-        Mistake("Extra predicted panels count too: each one is a panel matched to nothing (IoU 0).",
-                lambda matched_iou, n_pred, n_true: float(sum(matched_iou) / n_true)),
-        Mistake("The mean over matched pairs ignores every extra or missing panel.",
+        Mistake("The mean over matched pairs ignores every extra or missing panel: each is matched to nothing.",
                 lambda matched_iou, n_pred, n_true: float(sum(matched_iou) / len(matched_iou))),
+        Mistake("A pair holds one panel of each garment: divide by the larger count, not by both garments' panels.",
+                lambda matched_iou, n_pred, n_true: float(sum(matched_iou) / (n_pred + n_true))),
     ),
     note="Without the max, a method could add panels at no cost: the wrong panel count is scored, not dropped.",
 ))
