@@ -99,7 +99,10 @@ def _add_evaluate(p) -> None:
     p.add_argument("--split", default="test", help="train | validation | test | all")
     p.add_argument("--per-family", type=int, default=3, help="garments per family (skirt, dress, top, pants)")
     p.add_argument("--max-panels", type=int, default=6, help="only garments with at most this many panels")
-    p.add_argument("--bodies", default="larger,smaller", help="comma-separated target bodies")
+    p.add_argument("--bodies", default="smaller,larger", help="comma-separated target bodies")
+    p.add_argument("--families", default=",".join(("skirt", "dress", "top", "pants")),
+                   help="comma-separated garment families")
+    p.add_argument("--workers", type=int, default=1, help="pairs refitted in parallel (processes)")
     p.add_argument("--out", default=None, help="write the refitted patterns (JSON + SVG) here")
     p.add_argument("--rows", default=None, help="also write every pair's rows as JSON to this file")
     _add_refit_options(p)
@@ -122,7 +125,11 @@ def evaluate_refit(args) -> int:
     if unknown or not bodies:
         raise ConfigError(f"unknown target bodies {unknown}; known: {sorted(BODIES)}")
     data = args.data or config.patterns_dir()
-    rows, summary = RE.run(data, bodies, args.split, args.per_family, args.max_panels, cfg, args.out, args.checkpoint)
+    families = tuple(f.strip() for f in args.families.split(",") if f.strip())
+    if not families or set(families) - set(RE.FAMILIES):
+        raise ConfigError(f"--families must name some of {RE.FAMILIES}, got {args.families!r}")
+    rows, summary = RE.run(data, bodies, args.split, args.per_family, args.max_panels, cfg, args.out, args.checkpoint,
+                           families=families, workers=max(1, args.workers))
     if not rows:
         raise ConfigError(f"no garment of the families {RE.FAMILIES} in {data} ({args.split} split)")
     extra = {"command": command_line(), "data": str(data), "split": args.split, "steps": cfg.steps,

@@ -139,7 +139,7 @@ class ControlPoints:
 
     name = "control points"
 
-    def __init__(self, pattern: Pattern, resolution: float, lr: float = 0.25):
+    def __init__(self, pattern: Pattern, resolution: float, lr: float = 1.0):
         self.source = pattern
         self.lr = float(lr)
         counts = seam_segment_counts(pattern, resolution)

@@ -36,6 +36,7 @@ class StepConfig:
     resolution: float = 4.0   # cm: the panels' triangle size (tutorial resolution)
     max_frames: int = 150     # solver frames from the warm start (a cold drape gets the DrapeConfig's)
     polish: int = 5           # Newton steps on the torch energy before the implicit gradient
+    polish_cg: int = 30       # CG iterations of each of those Newton steps
     backward_iters: int = 60  # CG iterations of the implicit gradient's linear solve
     reg: float = 1.0          # Tikhonov term of that solve (g/s², against the Hessian's near-zero modes)
 
@@ -85,5 +86,5 @@ def drape_meshes(pattern, meshes: dict, rest2d: torch.Tensor, x0: np.ndarray, gr
     result = solver.run()
     model = energy_model_for(result, gm, grid, dc)
     x = equilibrium(model, rest2d.to(torch.float64), result.x, max_iter=cfg.polish, tol=1e-6, reg=cfg.reg,
-                    backward_iters=cfg.backward_iters)
+                    backward_iters=cfg.backward_iters, cg_iters=cfg.polish_cg)
     return Drape(gm, result, x)

@@ -162,26 +162,40 @@ def export(pair: PairResult, out_dir) -> list:
     return paths
 
 
-def run(data, bodies, split="test", per_family=3, max_panels=6, cfg: RefitConfig | None = None, out_dir=None,
-        checkpoint="vae_tutorial", progress=True) -> tuple[list, list]:
-    """All pairs: ``(rows, summary)``."""
-    from tqdm.auto import tqdm
-
+def _pair_rows(job):
+    """One pair in a worker process: ``(rows, exported paths)``."""
+    from ..core import config
     from ..implicit.evaluate import load_vae
     from .targets import target_body
 
-    cfg = cfg or RefitConfig()
+    fam, p, b, cfg, checkpoint, out_dir = job
+    config.setup(0, verbose=False)
     vae, info = load_vae(checkpoint)
-    garments = select_garments(data, split, per_family, max_panels)
+    t0 = time.perf_counter()
+    pr = evaluate_pair(p, target_body(b), b, vae, info.config, cfg, progress=False)
+    for r in pr.rows:
+        r["family"] = fam
+        r["pair_seconds"] = time.perf_counter() - t0
+    return pr.rows, ([str(x) for x in export(pr, out_dir)] if out_dir is not None else [])
+
+
+def run(data, bodies, split="test", per_family=3, max_panels=6, cfg: RefitConfig | None = None, out_dir=None,
+        checkpoint="vae_tutorial", progress=True, families=FAMILIES, workers: int = 1) -> tuple[list, list]:
+    """All pairs (``workers`` processes, one pair each at a time): ``(rows, summary)``."""
+    from tqdm.auto import tqdm
+
+    cfg = cfg or RefitConfig()
+    garments = [(f, p) for f, p in select_garments(data, split, per_family, max_panels) if f in families]
+    jobs = [(f, p, b, cfg, checkpoint, out_dir) for f, p in garments for b in bodies]
     rows = []
-    pairs = [(f, p, b) for f, p in garments for b in bodies]
-    for fam, p, b in tqdm(pairs, desc="refit pairs", disable=not progress):
-        t0 = time.perf_counter()
-        pr = evaluate_pair(p, target_body(b), b, vae, info.config, cfg, progress=False)
-        for r in pr.rows:
-            r["family"] = fam
-            r["pair_seconds"] = time.perf_counter() - t0
-        rows += pr.rows
-        if out_dir is not None:
-            export(pr, out_dir)
+    if workers <= 1:
+        for job in tqdm(jobs, desc="refit pairs", disable=not progress):
+            rows += _pair_rows(job)[0]
+    else:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as ex:
+            for r, _ in tqdm(ex.map(_pair_rows, jobs), total=len(jobs), desc="refit pairs", disable=not progress):
+                rows += r
     return rows, summarize(rows)

@@ -56,7 +56,7 @@ class Latents:
     name = "latent"
 
     def __init__(self, pattern: Pattern, vae, vae_config: dict, resolution: float, lr: float = 0.005,
-                 lr_frame: float = 0.005, fit_steps: int = 100, n_contour: int = 192):
+                 lr_frame: float = 0.015, fit_steps: int = 100, n_contour: int = 192):
         self.source, self.vae, self.h = pattern, vae, float(resolution)
         self.lr, self.lr_frame = float(lr), float(lr_frame)
         panels = list(pattern.panels.values())

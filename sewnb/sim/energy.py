@@ -146,11 +146,11 @@ class _Equilibrium(torch.autograd.Function):
 
 
 def equilibrium(model: EnergyModel, rest2d: torch.Tensor, x_init, max_iter: int = 100, tol: float = 1e-7,
-                reg: float = 0.0, backward_iters: int = 300) -> torch.Tensor:
+                reg: float = 0.0, backward_iters: int = 300, cg_iters: int = 100) -> torch.Tensor:
     """x*(rest2d) = argmin_x E(x; rest2d) from ``x_init``, differentiable in ``rest2d`` by
     implicit differentiation at the equilibrium (``reg`` adds a Tikhonov term to the Hessian;
-    ``backward_iters``: CG iterations of the backward solve)."""
-    x_star = minimize(model, torch.as_tensor(x_init, dtype=model.dtype), rest2d, max_iter, tol)
+    ``backward_iters``: CG iterations of the backward solve, ``cg_iters``: of each Newton step)."""
+    x_star = minimize(model, torch.as_tensor(x_init, dtype=model.dtype), rest2d, max_iter, tol, cg_iters)
     return _Equilibrium.apply(rest2d, x_star, model, reg, int(backward_iters))
 
 
