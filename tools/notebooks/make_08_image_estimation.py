@@ -151,7 +151,7 @@ CELLS = [
     back view hides a slit, a cuff is small), they differ.
     """),
     code("""
-    samples = estimate_patterns(est, pairs.sheets[:1], pairs.names[:1], n_samples=3, seed=1, count="sample", stitch=False)
+    samples = estimate_patterns(est, pairs.sheets[:1], pairs.names[:1], 3, seed=1, count="sample", stitch=False)
     fig, ax = plt.subplots(1, 3, figsize=(12, 3.4))
     for a, s in zip(ax, samples):
         sc = EV.score_garment(s["pattern"], truth)
