@@ -25,7 +25,8 @@ needs_chromium = pytest.mark.skipif(chromium() is None, reason="no Chromium on P
 
 
 def check_page(page: Path) -> dict:
-    assert not web_references(page), f"{page.name} loads from the web: {web_references(page)[:3]}"
+    assert not web_references(page), (
+        f"{page.name} loads from the web (built by an older make tutorial? run it again): {web_references(page)[:3]}")
     r = probe(page)
     assert r["mathjax"], f"{page.name}: MathJax did not finish offline"
     assert r["math_errors"] == 0, f"{page.name}: {r['math_errors']} formulas failed to typeset"
@@ -35,9 +36,7 @@ def check_page(page: Path) -> dict:
     return r
 
 
-@needs_chromium
-def test_a_tutorial_page_shows_math_and_widgets_offline(tmp_path):
-    nb = tmp_path / "00_page.ipynb"
+def page_notebook(nb: Path) -> None:
     write_notebook(nb, [
         code("import sewnb\nsewnb.key('answer', 42.0);"),
         md("# A page\n\nThe loss $\\mathcal L = \\lVert u - (x_1 - x_0) \\rVert^2$, and\n\n"
@@ -48,6 +47,25 @@ def test_a_tutorial_page_shows_math_and_widgets_offline(tmp_path):
              "fig, ax = plt.subplots(figsize=(3, 2)); ax.plot([0, 1], [0, 1]); plt.close(fig)\n"
              "with out:\n    display(fig)\nW.VBox([s, out])"),
     ])
+
+
+def test_a_tutorial_page_needs_nothing_from_the_web(tmp_path):
+    """Without a browser: the page names no web address, MathJax lies beside it, the widget is a
+    still picture with its slider's value and its image, and the keys stay off the page."""
+    page_notebook(tmp_path / "00_page.ipynb")
+    out = tmp_path / "out"
+    assert main(["tutorial", str(tmp_path / "00_page.ipynb"), "--out", str(out)]) == 0
+    html = (out / "00_page.html").read_text()
+    assert not web_references(out / "00_page.html")
+    assert (out / "_static" / "mathjax" / "MathJax.js").is_file() and "_static/mathjax/MathJax.js" in html
+    assert 'class="sewnb-widget"' in html and 'type="range"' in html and "data:image/png;base64," in html
+    assert WIDGET_VIEW not in html and "SEWNB-KEY" not in html
+
+
+@needs_chromium
+def test_a_tutorial_page_shows_math_and_widgets_offline(tmp_path):
+    nb = tmp_path / "00_page.ipynb"
+    page_notebook(nb)
     out = tmp_path / "out"
     assert main(["tutorial", str(nb), "--out", str(out)]) == 0
     page = out / "00_page.html"

@@ -93,8 +93,10 @@ def screenshot(page: Path, png: Path, height: int, width: int = 1280, timeout: f
 
 
 def web_references(page: Path) -> list[str]:
-    """Scripts, styles, images and frames the page would load from the web."""
+    """Tags of scripts, styles, images and frames that the page would load from the web, and CSS
+    ``url(...)`` or ``@import`` of a web address."""
     text = Path(page).read_text(encoding="utf-8")
-    tags = re.findall(r"<(?:script|link|img|iframe)\b[^>]*\b(?:src|href)=[\"']?(https?:)?//[^\"' >]+", text, re.I)
-    return [t for t in re.findall(r"<(?:script|link|img|iframe)\b[^>]*>", text, re.I)
-            if re.search(r"\b(?:src|href)=[\"']?(?:https?:)?//", t, re.I)] if tags else []
+    tags = [t for t in re.findall(r"<(?:script|link|img|iframe)\b[^>]*>", text, re.I)
+            if re.search(r"\b(?:src|href)\s*=\s*[\"']?(?:https?:)?//", t, re.I)]
+    css = re.findall(r"(?:url\(|@import\s+)[\"']?https?://[^\"') ]+", text, re.I)
+    return tags + css
