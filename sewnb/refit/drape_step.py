@@ -49,17 +49,23 @@ def warm_start(prev_rest, prev_x, prev_panel, rest, panel) -> np.ndarray:
     ``panel`` (V,), from a draped mesh (``prev_rest``, ``prev_x``, ``prev_panel``) of the same
     panels (module docstring, 1)."""
     from scipy.interpolate import LinearNDInterpolator
-    from scipy.spatial import cKDTree
+
+    from ..core import config
+    from ..core.spatial import kdtree
 
     out = np.zeros((len(rest), 3))
     for pi in np.unique(panel):
         m, pm = panel == pi, prev_panel == pi
         src, val = prev_rest[pm], prev_x[pm]
-        near = val[cKDTree(src).query(rest[m])[1]]
+        near = val[kdtree(src).query(rest[m])[1]]
+        was_on = config.flush_denormal_on()  # qhull, like scipy's k-d tree build, runs with denormals kept
+        torch.set_flush_denormal(False)
         try:
             lin = LinearNDInterpolator(src, val)(rest[m])
         except Exception:  # noqa: BLE001  (degenerate point sets: qhull refuses them)
             lin = near
+        finally:
+            torch.set_flush_denormal(was_on)
         out[m] = np.where(np.isfinite(lin), lin, near)
     return out
 

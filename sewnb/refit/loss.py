@@ -53,24 +53,24 @@ def chamfer(x: torch.Tensor, faces: np.ndarray, target: np.ndarray) -> torch.Ten
     ``faces``) and target surface points (M, 3): each direction the mean squared distance to the
     nearest point. Both surfaces are sampled (:func:`surface_samples`), so the distance has no
     floor at the triangle size; the nearest points are found by k-d trees (no gradient needed)."""
-    from scipy.spatial import cKDTree
+    from ..core.spatial import kdtree
 
     s = surface_samples(x, faces)
     t = torch.as_tensor(target, dtype=x.dtype)
     sn = s.detach().numpy()
-    i = cKDTree(target).query(sn)[1]
-    j = cKDTree(sn).query(target)[1]
+    i = kdtree(target).query(sn)[1]
+    j = kdtree(sn).query(target)[1]
     return ((s - t[i]) ** 2).sum(1).mean() + ((s[j] - t) ** 2).sum(1).mean()
 
 
 def chamfer_cm(x, faces, target) -> float:
     """The reported Chamfer distance (cm): the mean of both directions' mean nearest distance
     between the sampled drape surface and the target points."""
-    from scipy.spatial import cKDTree
+    from ..core.spatial import kdtree
 
     s, target = surface_samples(np.asarray(x, float), faces), np.asarray(target, float)
-    a = cKDTree(target).query(s)[0].mean()
-    b = cKDTree(s).query(target)[0].mean()
+    a = kdtree(target).query(s)[0].mean()
+    b = kdtree(s).query(target)[0].mean()
     return float(0.5 * (a + b))
 
 

@@ -151,7 +151,7 @@ CELLS = [
     views = {"unrefitted": target.baseline, **{k: (r.gm, r.drape) for k, r in runs.items()}}
     fig, ax = plt.subplots(1, len(views), figsize=(3.2 * len(views), 3.4))
     for a, (k, (gm, dr)) in zip(ax, views.items()):
-        a.imshow(render([target.body.mesh(2.0), dd.garment_trimesh(gm, dr.x)], "side", 192))
+        a.imshow(render([target.body.mesh(2.0), dd.garment_trimesh(gm, dr.x)], "front", 192))
         a.set_title(k, fontsize=9); a.axis("off")
     plt.show()
     """),
