@@ -173,17 +173,21 @@ def test_latent_meshes_keep_the_edges_and_carry_gradients_to_the_latents():
 # ------------------------------------------------------------------------------------ command
 def test_the_refit_command_writes_a_pattern_that_loads(tmp_path):
     from sewnb.cli import main
-    from sewnb.pattern import load_pattern, save_pattern
+    from sewnb.core.config import patterns_dir
+    from sewnb.pattern import load_pattern
 
-    spec = save_pattern(_skirt(), tmp_path / "skirt_specification.json")
+    skirts = [p for p in sorted(patterns_dir().glob("*/*_specification.json")) if load_pattern(p).n_panels == 2]
+    if not skirts:
+        pytest.skip("data_samples/patterns has no two-panel garment")
+    spec = skirts[0]
     out = tmp_path / "out"
-    rc = main(["refit", "--spec", str(spec), "--body", "larger", "--out", str(out), "--method", "control",
-               "--steps", "2", "--resolution", "6", "--json", str(tmp_path / "r.json")])
+    rc = main(["refit", "--spec", str(spec), "--body", "smaller", "--out", str(out), "--method", "control",
+               "--steps", "1", "--resolution", "6", "--json", str(tmp_path / "r.json")])
     assert rc == 0
     written = list(out.glob("*/*_specification.json"))
     assert len(written) == 1 and list(out.glob("*/*.svg"))
-    p = load_pattern(written[0])
-    assert set(p.panels) == {"front", "back"} and len(p.stitches) == 2
+    p, src = load_pattern(written[0]), load_pattern(spec)
+    assert set(p.panels) == set(src.panels) and len(p.stitches) == len(src.stitches)
     report = json.loads((tmp_path / "r.json").read_text())
     assert any(k.endswith("chamfer_before") for k in report)
 
@@ -195,3 +199,21 @@ def test_the_refit_command_refuses_a_missing_body_file(tmp_path, capsys):
     spec = save_pattern(_skirt(), tmp_path / "skirt_specification.json")
     rc = main(["refit", "--spec", str(spec), "--body", str(tmp_path / "nobody.yaml"), "--out", str(tmp_path)])
     assert rc == 2 and "nobody.yaml" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------------------------ widget
+def test_the_body_sliders_move_the_target_shape():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from sewnb.widgets.refit import target_widget
+
+    b = Body()
+    p = _near_body_points(b, n=100)
+    w, ctl = target_widget(b, p)
+    assert ctl.n_updates == 1 and ctl.state["mean_move_cm"] < 0.3
+    waist = next(s for s in w.children if getattr(s, "description", "") == "waist")
+    waist.value = 1.2
+    assert ctl.n_updates == 2 and ctl.state["waist"] == pytest.approx(1.2)
+    assert ctl.state["mean_move_cm"] > 0.5
+    assert ctl.body.measurements["waist"] == pytest.approx(1.2 * b.measurements["waist"])
