@@ -232,3 +232,17 @@ def test_rotation_distance_is_sign_invariant():
     q /= np.linalg.norm(q)
     assert EV.rotation_distance(q, -q) == pytest.approx(0.0)
     assert EV.rotation_distance(q, q * np.array([1, -1, 1, 1])) > 0.1
+
+
+def test_shifted_moves_each_image_by_at_most_the_shift():
+    from sewnb.estimation.data import shifted
+
+    img = torch.zeros(5, 12, 16, 16)
+    img[:, :, 8, 8] = 1.0
+    assert torch.equal(shifted(img, 0), img)
+    out = shifted(img, 2, torch.Generator().manual_seed(0))
+    assert out.shape == img.shape
+    for b in range(5):
+        y, x = (out[b, 0] == 1).nonzero()[0].tolist()
+        assert abs(y - 8) <= 2 and abs(x - 8) <= 2
+        assert torch.equal(out[b, 0], out[b, 11])  # every channel moves alike

@@ -16,6 +16,8 @@ def register(sub):
     p.add_argument("--data", required=True, help="GCD-layout folder of garments (with a split file)")
     p.add_argument("--out", required=True, help="pair folder to write (and resume)")
     p.add_argument("--workers", type=int, default=1, help="parallel drape processes")
+    p.add_argument("--split", default="all", help="drape only the garments of this split of --data (train | "
+                                                  "validation | test | all); earlier runs' pairs stay")
     p.add_argument("--limit", type=int, default=None, help="only the first N garments (sorted)")
     p.add_argument("--size", type=int, default=128, help="pixels per view side (a multiple of 16)")
     p.add_argument("--resolution", type=float, default=2.0, help="drape triangle size, cm")
@@ -31,7 +33,7 @@ def run(args) -> int:
     from ..core import config
     from ..core.errors import ConfigError
     from ..core.report import emit
-    from ..estimation.pairs import render_pairs, write_split
+    from ..estimation.pairs import render_pairs, rendered, write_split
     from ..sim.body import drape_body, load_body
     from ..sim.config import DrapeConfig
     from ..sim.dsr import summarize
@@ -48,7 +50,17 @@ def run(args) -> int:
     from pathlib import Path
 
     out = Path(args.out)
-    specs = drape_specs(args.data)[: args.limit]
+    specs = drape_specs(args.data)
+    if args.split != "all":
+        from ..learn.data import GCDDataset
+        from ..pattern.folders import spec_id
+
+        splits = GCDDataset(args.data).splits
+        if args.split not in splits:
+            raise ConfigError(f"--split {args.split}: the folder's splits are {sorted(splits)}", file=str(args.data))
+        ids = set(splits[args.split])
+        specs = [s for s in specs if spec_id(s) in ids]
+    specs = specs[: args.limit]
     cfg_kw = {"resolution": args.resolution, "max_frames": args.max_frames}
     body = load_body(None)
     body.grid(1.0)
@@ -57,7 +69,7 @@ def run(args) -> int:
     rows = drape_all(specs, None, cfg_kw, out / "drapes", out / "drapes", args.workers)
     t_drape = time.time() - t0
     kept = render_pairs(rows, specs, out, None, DrapeConfig(**cfg_kw).pants_apart, args.size)
-    split = write_split(args.data, out, kept)
+    split = write_split(args.data, out, sorted(set(kept) | set(rendered(out))))
     s = summarize(rows)
     fails = Counter(k for r in rows for k in r.get("failures", []))
     table = [{"item": "garments", "value": len(rows)}, {"item": "draped (kept)", "value": len(kept)},

@@ -41,6 +41,21 @@ def images_of(sheets: torch.Tensor) -> torch.Tensor:
     return torch.as_tensor(np.stack([sheet_channels(s) for s in np.asarray(sheets)]))
 
 
+def shifted(images: torch.Tensor, max_shift: int, generator=None) -> torch.Tensor:
+    """Each image moved by a random whole-pixel offset of at most ``max_shift`` in x and y (the
+    border pixels repeated): the training images' augmentation, since every render puts the body
+    at the same place and a few hundred pairs are easily memorised."""
+    if max_shift <= 0:
+        return images
+    import torch.nn.functional as F
+
+    B, _, H, W = images.shape
+    k = int(max_shift)
+    padded = F.pad(images, (k, k, k, k), mode="replicate")
+    off = torch.randint(0, 2 * k + 1, (B, 2), generator=generator)
+    return torch.stack([padded[b, :, dy:dy + H, dx:dx + W] for b, (dy, dx) in enumerate(off.tolist())])
+
+
 def _cached_tokens(pairs: PairSet, folder, bundle, progress: bool) -> dict:
     """``{name: raw-standardised tokens (N, D)}`` for every pair (cached on disk, see module doc)."""
     from tqdm.auto import tqdm

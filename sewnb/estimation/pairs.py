@@ -118,12 +118,19 @@ def render_pairs(rows: list[dict], specs, out, body_spec=None, pants_apart: bool
     return kept
 
 
+def rendered(out) -> list[str]:
+    """The garments of a pair folder that have a view sheet."""
+    return sorted(d.name for d in Path(out).iterdir() if sheet_path(out, d.name).is_file()) if Path(out).is_dir() \
+        else []
+
+
 def write_split(source, out, names) -> dict:
-    """``out/sewnb_split.json``: the split of ``source`` restricted to ``names``; returns it."""
+    """``out/sewnb_split.json``: the split of ``source`` restricted to ``names`` (a source without a
+    split file, such as real GarmentCode samples, puts every garment in ``test``); returns it."""
     from ..core.fileio import atomic_write_json
     from ..learn.data import GCDDataset
 
-    splits = GCDDataset(source).splits
+    splits = GCDDataset(source).splits or {"test": list(names)}
     keep = set(names)
     split = {k: [i for i in ids if i in keep] for k, ids in splits.items()}
     atomic_write_json(Path(out) / "sewnb_split.json", split)

@@ -34,23 +34,25 @@ from ..core.errors import ConfigError
 from ..flow.train import set_loss
 from ..models.image_flow import build_image_flow
 from ..models.regressor import build_regressor
-from .data import EstimationSet, estimation_set, images_of
+from .data import EstimationSet, estimation_set, images_of, shifted
 
-_TRAIN = dict(steps=2500, batch_size=32, lr=3e-4, weight_decay=0.0, lr_schedule="cosine", warmup=100,
-              grad_clip=1.0, val_every=500, ckpt_every=250, log_every=25, seed=0, ema_decay=0.995)
+_TRAIN = dict(steps=800, batch_size=16, lr=2e-4, weight_decay=0.0, lr_schedule="cosine", warmup=50,
+              grad_clip=1.0, val_every=200, ckpt_every=100, log_every=25, seed=0, ema_decay=0.99)
 _TUTORIAL = {
     "encoder": dict(in_channels=12, image_size=128, width=128, global_tokens=4, global_dim=128),
     "init": "flow_tutorial",
     "train": _TRAIN,
-    "loss": dict(count_weight=0.1),
+    "loss": dict(count_weight=0.1, shift=6),
     "sampling": dict(steps=32, method="midpoint", threshold=0.0),
 }
 _PAPER = {**copy.deepcopy(_TUTORIAL), "train": {**_TRAIN, "steps": 100_000, "batch_size": 128, "lr": 1e-4,
                                                 "warmup": 2000, "val_every": 5000, "ckpt_every": 5000,
                                                 "ema_decay": 0.9999}}
+# tutorial: 800 steps of 16 pairs, about 20 minutes on one contended core; a few hundred pairs are
+# seen ~50 times each, so the images are shifted at random (loss.shift) against memorising them
 PRESETS = {"tutorial": _TUTORIAL, "paper": _PAPER}
 _REG_TUTORIAL = {"encoder": _TUTORIAL["encoder"], "model": dict(width=128, depth=4, heads=4),
-                 "init": "flow_tutorial", "train": _TRAIN, "loss": dict(exist_weight=1.0)}
+                 "init": "flow_tutorial", "train": _TRAIN, "loss": dict(exist_weight=1.0, shift=6)}
 REGRESSOR_PRESETS = {"tutorial": _REG_TUTORIAL,
                      "paper": {**copy.deepcopy(_REG_TUTORIAL), "train": PRESETS["paper"]["train"]}}
 
@@ -61,9 +63,15 @@ def preset_config(name: str = "tutorial", steps: int | None = None, regressor: b
     return pick(REGRESSOR_PRESETS if regressor else PRESETS, name, steps, "regressor" if regressor else "estimate")
 
 
-def flow_loss(model, batch, count_weight: float = 0.1, generator=None) -> tuple[torch.Tensor, dict]:
+def _images(model, batch, shift: int, generator):
+    """The batch's encoder input, shifted at random while the model trains (:func:`.data.shifted`)."""
+    images = images_of(batch["sheet"])
+    return shifted(images, shift, generator) if model.training else images
+
+
+def flow_loss(model, batch, count_weight: float = 0.1, generator=None, shift: int = 0) -> tuple[torch.Tensor, dict]:
     """Conditional flow matching on a batch of pairs plus the panel-count cross-entropy."""
-    feats = model.features(images_of(batch["sheet"]))
+    feats = model.features(_images(model, batch, shift, generator))
     loss, logs = set_loss(lambda x, t, mask=None: model.velocity(x, t, mask, feats), batch["x1"], batch["mask"],
                           generator=generator)
     ce = F.cross_entropy(model.count_logits(feats), batch["mask"].sum(1).long())
@@ -82,9 +90,10 @@ def match_slots(pred: torch.Tensor, target: torch.Tensor, real: torch.Tensor) ->
     return out
 
 
-def regressor_loss(model, batch, exist_weight: float = 1.0) -> tuple[torch.Tensor, dict]:
+def regressor_loss(model, batch, exist_weight: float = 1.0, generator=None, shift: int = 0
+                   ) -> tuple[torch.Tensor, dict]:
     """Matched token MSE + existence BCE (module docstring)."""
-    tokens, logits = model(images_of(batch["sheet"]))
+    tokens, logits = model(_images(model, batch, shift, generator))
     target, real = batch["x1"][..., :-1], batch["mask"]
     pairs = match_slots(tokens, target, real)
     exist = torch.zeros_like(logits)
@@ -164,9 +173,9 @@ def train_estimator(config: dict, pairs_dir, run_dir=None, progress: bool = True
     train, val = _sets(pairs_dir, bundle, progress)
     model = build_image_flow(config)
     init = _init_dit(model.dit, config["init"])
-    w = float(config["loss"].get("count_weight", 0.1))
+    w, shift = float(config["loss"].get("count_weight", 0.1)), int(config["loss"].get("shift", 0))
     t0 = time.time()
-    loss_fn = lambda m, b, generator=None: flow_loss(m, b, w, generator)  # noqa: E731
+    loss_fn = lambda m, b, generator=None: flow_loss(m, b, w, generator, shift)  # noqa: E731
     ema, metrics = _fit(model, loss_fn, train, val, config, run_dir, progress, build_image_flow)
     metrics.update(init, elapsed_s=round(time.time() - t0, 1))
     return ema, config, metrics
@@ -181,9 +190,9 @@ def train_regressor(config: dict, pairs_dir, run_dir=None, progress: bool = True
     config["tokens"] = _token_block(bundle)
     config["model"] = {**config["model"], "token_dim": bundle.layout.dim, "max_panels": bundle.max_panels}
     train, val = _sets(pairs_dir, bundle, progress)
-    w = float(config["loss"].get("exist_weight", 1.0))
+    w, shift = float(config["loss"].get("exist_weight", 1.0)), int(config["loss"].get("shift", 0))
     t0 = time.time()
-    loss_fn = lambda m, b, generator=None: regressor_loss(m, b, w)  # noqa: E731
+    loss_fn = lambda m, b, generator=None: regressor_loss(m, b, w, generator, shift)  # noqa: E731
     ema, metrics = _fit(build_regressor(config), loss_fn, train, val, config, run_dir, progress, build_regressor)
     metrics.update(elapsed_s=round(time.time() - t0, 1))
     return ema, config, metrics
