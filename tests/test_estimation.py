@@ -246,3 +246,51 @@ def test_shifted_moves_each_image_by_at_most_the_shift():
         y, x = (out[b, 0] == 1).nonzero()[0].tolist()
         assert abs(y - 8) <= 2 and abs(x - 8) <= 2
         assert torch.equal(out[b, 0], out[b, 11])  # every channel moves alike
+
+
+def _cli(args):
+    import contextlib
+    import io
+
+    from sewnb.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(args)
+    assert "Traceback" not in err.getvalue()
+    return rc, out.getvalue(), err.getvalue()
+
+
+def test_commands_refuse_bad_input_by_name(tmp_path):
+    rc, _, err = _cli(["estimate", "--images", str(tmp_path / "nowhere"), "--out", str(tmp_path / "o")])
+    assert rc == 2 and "nowhere" in err
+    rc, _, err = _cli(["estimate", "--images", str(tmp_path), "--out", str(tmp_path / "o")])
+    assert rc == 2 and "_views.png" in err
+    bad = tmp_path / "bad_views.png"
+    bad.write_bytes(b"\x89PNG broken")
+    rc, _, err = _cli(["estimate", "--images", str(bad), "--out", str(tmp_path / "o")])
+    assert rc == 2 and "bad_views.png" in err
+    rc, _, err = _cli(["pairs", "--data", str(tmp_path), "--out", str(tmp_path / "p"), "--size", "100"])
+    assert rc == 2 and "multiple of 16" in err
+    rc, _, err = _cli(["evaluate", "estimate", "--data", str(tmp_path), "--checkpoint", "no_such_checkpoint"])
+    assert rc == 2 and "no_such_checkpoint" in err
+
+
+SHIPPED = (P.Path(__file__).resolve().parents[1] / "data_samples")
+
+
+@pytest.mark.skipif(not (SHIPPED / "checkpoints" / "estimate_tutorial" / "model.pt").is_file(),
+                    reason="the estimate_tutorial checkpoint is not built (python -m sewnb train estimate)")
+def test_estimate_command_writes_specs_that_load_and_validate(tmp_path):
+    from sewnb.pattern import load_pattern
+
+    sheet = sorted((SHIPPED / "pairs").glob(f"*/*{P.SHEET}"))[0]
+    rc, out, _ = _cli(["estimate", "--images", str(sheet), "--out", str(tmp_path), "--stitch", "heuristic"])
+    assert rc == 0, out
+    specs = sorted(tmp_path.glob("*/*_specification.json"))
+    assert len(specs) == 1
+    p = load_pattern(specs[0])
+    assert p.n_panels >= 1
+    for st in p.stitches:  # every stitch sews two edges that exist
+        for name, e in (st.a, st.b):
+            assert name in p.panels and 0 <= e < p.panels[name].n_edges
