@@ -215,7 +215,9 @@ CELLS = [
     ## Drape a completion
 
     The completed garment is a GarmentCode pattern with stitches, so it drapes like any other
-    (notebook 07), here at a coarse 3 cm triangle size to keep the notebook quick.
+    (notebook 07), here at a coarse 3 cm triangle size to keep the notebook quick; quick mode also
+    stops after 300 frames (full mode: GarmentCodeData's 2,400), so a drape still moving then
+    counts as not static.
     """),
     code("""
     # NBVAL_IGNORE_OUTPUT
@@ -231,7 +233,8 @@ CELLS = [
     gm = garment_mesh(pattern, res_cm)
     body = drape_body(gm.panel_names)
     grid = body.grid(1.0)
-    gm, result = place_and_drape(gm, body, grid, DrapeConfig(resolution=res_cm))
+    cfg = DrapeConfig(resolution=res_cm, max_frames=sewnb.by_mode(quick=300, full=2400))
+    gm, result = place_and_drape(gm, body, grid, cfg)
     row = dsr.check(gm, result, grid, dsr.Thresholds(resolution=res_cm), body=body)
     print("draping failures:", row["failures"] or "none")
     fig, ax = plt.subplots(1, 2, figsize=(6, 3.2))
