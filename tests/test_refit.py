@@ -217,3 +217,15 @@ def test_the_body_sliders_move_the_target_shape():
     assert ctl.n_updates == 2 and ctl.state["waist"] == pytest.approx(1.2)
     assert ctl.state["mean_move_cm"] > 0.5
     assert ctl.body.measurements["waist"] == pytest.approx(1.2 * b.measurements["waist"])
+
+
+def test_the_zero_level_of_a_circle_is_a_counter_clockwise_circle():
+    from sewnb.refit.latent import _area, zero_level
+
+    r = 48
+    xs = np.linspace(-1, 1, r)
+    X, Y = np.meshgrid(xs, xs)
+    d = np.hypot(X - 0.2, Y) - 0.5  # index iy * R + ix, as the mesher's grid
+    loop = zero_level(d.ravel(), r)
+    assert _area(loop) > 0 and np.abs(np.hypot(loop[:, 0] - 0.2, loop[:, 1]) - 0.5).max() < 0.01
+    assert len(zero_level(np.ones(r * r), r)) == 0

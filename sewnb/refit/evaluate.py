@@ -9,11 +9,12 @@ success). Reported per refit:
   reduction ``1 − after / before``;
 * ``seam_mismatch``: the largest relative change of a stitch's length ratio in the refitted
   pattern's meshes (:func:`sewnb.refit.loss.seam_mismatch`);
-* ``quality``: the mean triangle quality ``q = 4√3·A/(l1²+l2²+l3²)`` of the refitted panel meshes
-  as each representation makes them — the latent refit's by the implicit mesher from the final
-  latents, the control-point refit's the starting triangulation carried by its control points
-  (:mod:`sewnb.refit.control`); ``quality_remeshed`` is the refitted pattern triangulated afresh
-  by the drape's mesher (the same mesher for both);
+* ``quality``: the mean triangle quality ``q = 4√3·A/(l1²+l2²+l3²)`` over all triangles of the
+  refitted panel meshes (2D rest shape) as each representation makes them — the latent refit's the
+  traced zero level of the final latents triangulated afresh (:mod:`sewnb.refit.latent`), the
+  control-point refit's the starting triangulation carried by its control points
+  (:mod:`sewnb.refit.control`); ``quality_remeshed`` is the written refitted pattern triangulated
+  afresh by the drape's mesher (the same mesher for both);
 * ``draped``: the cold drape passes every test of :func:`sewnb.sim.dsr.check`;
 * ``seconds``: the outer loop's wall time.
 

@@ -160,9 +160,9 @@ CELLS = [
 
     $q = 4\sqrt3\,A / (l_1^2 + l_2^2 + l_3^2)$ is 1 for an equilateral triangle, $\sqrt3/2 \approx 0.87$
     for the right isosceles triangles of a square grid, near 0 for a sliver. Each refit's panels are
-    measured as that representation meshes them: the latent refit's by the implicit mesher, the
-    control-point refit's by its carried triangulation; both are also triangulated afresh by the
-    drape's mesher.
+    measured as that representation meshes them: the latent refit traces the zero level of every
+    decoded field and triangulates it afresh at every step; the control-point refit carries its
+    starting triangulation along. Both are also measured triangulated afresh from the written pattern.
     """),
     code("""
     from sewnb.sim.panel_mesh import mesh_panels, triangle_quality
@@ -214,10 +214,10 @@ CELLS = [
     * *The latent starts behind.* The recovered latents decode to the source panels only up to the VAE's
       error (notebook 03): the latent refit's first drape is farther from the target than the true
       pattern's, and the refit must first win that back.
-    * *The implicit mesher's triangles are not equilateral.* Its interior is a square grid
-      ($q \approx 0.87$) and its boundary cells are cut by the zero level, so the latent refit's
-      meshes score below a freshly triangulated panel; the control-point refit keeps good triangles as
-      long as its points move little.
+    * *Which mesh is measured matters.* The implicit grid mesh of notebook 04 scores about 0.82 at this
+      cell size (a square grid's interior, cells cut by the zero level, and a boundary loop that zigzags
+      through inside vertices), so sewnb's latent refit triangulates the traced zero level afresh; the
+      control-point refit keeps good triangles as long as its points move little.
     * *Drapes are chaotic* near contact: two nearly equal patterns can settle differently, so the
       loss of a step is noisy and the best step, not the last, is kept.
     """),
