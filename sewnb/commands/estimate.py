@@ -89,7 +89,8 @@ def _add_train(p, what: str):
     from .train import _add_run_options
 
     _add_run_options(p, what, 20)
-    p.add_argument("--pairs", required=True, help="pair folder (python -m sewnb pairs); its train split is used")
+    p.add_argument("--pairs", required=True, action="append",
+                   help="pair folder (python -m sewnb pairs); its train split is used (repeatable)")
 
 
 def _train(args, regressor: bool) -> int:
@@ -109,7 +110,8 @@ def _train(args, regressor: bool) -> int:
     fit = est_train.train_regressor if regressor else est_train.train_estimator
     t0 = time.time()
     model, cfg, metrics = fit(cfg, args.pairs, run_dir=_run_dir(name, args.no_resume))
-    metrics.update(command=command_line(), pairs=str(args.pairs), data_sha256=fingerprint(args.pairs),
+    metrics.update(command=command_line(), pairs=[str(p) for p in args.pairs],
+                   data_sha256=[fingerprint(p) for p in args.pairs],
                    threads=env.threads, versions=env.versions, device="cpu", weights="ema",
                    total_wall_s=round(time.time() - t0, 1))
     path = checkpoints.save(name, model, cfg, metrics)

@@ -22,6 +22,9 @@ def register(sub):
     p.add_argument("--size", type=int, default=128, help="pixels per view side (a multiple of 16)")
     p.add_argument("--resolution", type=float, default=2.0, help="drape triangle size, cm")
     p.add_argument("--max-frames", type=int, default=800, help="drape frame budget")
+    p.add_argument("--keep-unsettled", action="store_true",
+                   help="also keep garments whose only failure is not_static (still moving at the frame budget): "
+                        "cheaper training pairs; test pairs should pass every check")
     add_json_option(p)
     p.set_defaults(func=run)
 
@@ -68,13 +71,17 @@ def run(args) -> int:
     t0 = time.time()
     rows = drape_all(specs, None, cfg_kw, out / "drapes", out / "drapes", args.workers)
     t_drape = time.time() - t0
-    kept = render_pairs(rows, specs, out, None, DrapeConfig(**cfg_kw).pants_apart, args.size)
+    kept = render_pairs(rows, specs, out, None, DrapeConfig(**cfg_kw).pants_apart, args.size,
+                        allow=("not_static",) if args.keep_unsettled else ())
     split = write_split(args.data, out, sorted(set(kept) | set(rendered(out))))
     s = summarize(rows)
     fails = Counter(k for r in rows for k in r.get("failures", []))
-    table = [{"item": "garments", "value": len(rows)}, {"item": "draped (kept)", "value": len(kept)},
+    unsettled = sum(1 for r in rows if r.get("failures") == ["not_static"])
+    table = [{"item": "garments", "value": len(rows)}, {"item": "kept", "value": len(kept)},
              {"item": "draping success", "value": round(s["dsr"], 3)}]
-    table += [{"item": f"left out: {k}", "value": v} for k, v in sorted(fails.items())]
+    if args.keep_unsettled:
+        table += [{"item": "kept although not static", "value": unsettled}]
+    table += [{"item": f"failure: {k}", "value": v} for k, v in sorted(fails.items())]
     table += [{"item": f"pairs in {k}", "value": len(v)} for k, v in split.items()]
     table += [{"item": "drape wall time, s", "value": round(t_drape, 1)},
               {"item": "median drape, s", "value": round(s.get("seconds_median", float("nan")), 1)}]

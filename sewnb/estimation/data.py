@@ -36,6 +36,14 @@ class EstimationSet(torch.utils.data.Dataset):
         return {"sheet": self.sheets[i], "x1": self.x1[i], "mask": self.mask[i], "count": self.mask[i].sum()}
 
 
+def concat(sets: list[EstimationSet]) -> EstimationSet:
+    """One set of the pairs of several (names stay unique per folder)."""
+    sets = [s for s in sets if len(s)] or sets[:1]
+    return EstimationSet(sum((s.names for s in sets), []), torch.cat([s.sheets for s in sets]),
+                         torch.cat([s.x1 for s in sets]), torch.cat([s.mask for s in sets]),
+                         sum((s.specs for s in sets), []), sum(s.dropped for s in sets))
+
+
 def images_of(sheets: torch.Tensor) -> torch.Tensor:
     """A batch of uint8 sheets (B, 2s, 2s, 3) as the encoder's float input (B, 12, s, s)."""
     return torch.as_tensor(np.stack([sheet_channels(s) for s in np.asarray(sheets)]))

@@ -89,10 +89,10 @@ def sheet_path(out, name: str) -> Path:
 
 
 def render_pairs(rows: list[dict], specs, out, body_spec=None, pants_apart: bool = True, size: int = 128,
-                 drapes=None, progress: bool = True) -> list[str]:
-    """Render every garment whose drape row has no failure; returns the names written (or found:
-    a sheet already in ``out`` is kept, so a killed run resumes). ``drapes`` holds the draped
-    meshes (``<name>/<name>_sim.ply``, :func:`sewnb.sim.dsr.drape_file`)."""
+                 drapes=None, progress: bool = True, allow=()) -> list[str]:
+    """Render every garment whose drape row has no failure other than those in ``allow``; returns
+    the names written (or found: a sheet already in ``out`` is kept, so a killed run resumes).
+    ``drapes`` holds the draped meshes (``<name>/<name>_sim.ply``, :func:`sewnb.sim.dsr.drape_file`)."""
     import trimesh
     from tqdm.auto import tqdm
 
@@ -103,7 +103,8 @@ def render_pairs(rows: list[dict], specs, out, body_spec=None, pants_apart: bool
     body_meshes = {}  # one mesh per body pose: with the legs apart for pants, or not
     drapes = Path(drapes if drapes is not None else Path(out) / "drapes")
     kept = []
-    todo = [(r, s) for r, s in zip(rows, specs) if not r.get("failures")]
+    todo = [(r, s) for r, s in zip(rows, specs) if "diverged" not in r.get("failures", ["build"])
+            and "build" not in r.get("failures", []) and set(r.get("failures", [])) <= set(allow)]
     for r, s in tqdm(todo, desc="render", disable=not progress):
         name = r["name"]
         if not sheet_path(out, name).is_file():

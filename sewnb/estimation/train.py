@@ -16,9 +16,16 @@ same encoder, data, steps and batch: Hungarian-matched token MSE plus existence 
 
 The shipped checkpoints come from::
 
-    python -m sewnb pairs --data .cache/flow_garments --out .cache/est --workers 2 --max-frames 800 --limit 1200
-    python -m sewnb train estimate --pairs .cache/est --out estimate_tutorial
-    python -m sewnb train regressor --pairs .cache/est --out regressor_tutorial
+    python -m sewnb pairs --data .cache/flow_garments --out .cache/est --split test --workers 2 --limit 24
+    python -m sewnb pairs --data .cache/flow_garments --out .cache/est_train --split train --workers 2 \
+        --resolution 3 --max-frames 300 --keep-unsettled --limit 300
+    python -m sewnb train estimate --pairs .cache/est --pairs .cache/est_train --out estimate_tutorial
+    python -m sewnb train regressor --pairs .cache/est --pairs .cache/est_train --out regressor_tutorial
+
+Training pairs are draped more cheaply than test pairs (3 cm triangles, 300 frames, kept when the
+only failure is that the cloth still moves at the frame budget): each image costs a drape, and on a
+laptop CPU the frame budget decides how many pairs a tutorial can afford. Test pairs pass every
+draping check at 2 cm.
 """
 from __future__ import annotations
 
@@ -34,7 +41,7 @@ from ..core.errors import ConfigError
 from ..flow.train import set_loss
 from ..models.image_flow import build_image_flow
 from ..models.regressor import build_regressor
-from .data import EstimationSet, estimation_set, images_of, shifted
+from .data import EstimationSet, concat, estimation_set, images_of, shifted
 
 _TRAIN = dict(steps=800, batch_size=16, lr=2e-4, weight_decay=0.0, lr_schedule="cosine", warmup=50,
               grad_clip=1.0, val_every=200, ckpt_every=100, log_every=25, seed=0, ema_decay=0.99)
@@ -152,9 +159,11 @@ def _fit(model, loss_fn, train: EstimationSet, val: EstimationSet, config: dict,
                  "n_params": sum(p.numel() for p in model.parameters())}
 
 
-def _sets(pairs_dir, bundle, progress):
-    train = estimation_set(pairs_dir, "train", bundle, progress=progress)
-    val = estimation_set(pairs_dir, "validation", bundle, progress=progress)
+def _sets(pairs_dirs, bundle, progress):
+    """The train and validation pairs of one pair folder or several (concatenated)."""
+    dirs = [pairs_dirs] if isinstance(pairs_dirs, (str, bytes)) or hasattr(pairs_dirs, "is_dir") else list(pairs_dirs)
+    train = concat([estimation_set(d, "train", bundle, progress=progress) for d in dirs])
+    val = concat([estimation_set(d, "validation", bundle, progress=progress) for d in dirs])
     return train, val
 
 
@@ -162,7 +171,7 @@ def _token_block(bundle) -> dict:
     return copy.deepcopy(bundle.info.config["tokens"])
 
 
-def train_estimator(config: dict, pairs_dir, run_dir=None, progress: bool = True):
+def train_estimator(config: dict, pairs_dirs, run_dir=None, progress: bool = True):
     """Train the image-conditioned flow; returns ``(ema model, config, metrics)``."""
     from ..flow.generate import load_flow
 
@@ -170,7 +179,7 @@ def train_estimator(config: dict, pairs_dir, run_dir=None, progress: bool = True
     bundle = load_flow(config["init"], stitch="heuristic")
     config["model"] = {**bundle.info.config["model"]}
     config["tokens"] = _token_block(bundle)
-    train, val = _sets(pairs_dir, bundle, progress)
+    train, val = _sets(pairs_dirs, bundle, progress)
     model = build_image_flow(config)
     init = _init_dit(model.dit, config["init"])
     w, shift = float(config["loss"].get("count_weight", 0.1)), int(config["loss"].get("shift", 0))
@@ -181,7 +190,7 @@ def train_estimator(config: dict, pairs_dir, run_dir=None, progress: bool = True
     return ema, config, metrics
 
 
-def train_regressor(config: dict, pairs_dir, run_dir=None, progress: bool = True):
+def train_regressor(config: dict, pairs_dirs, run_dir=None, progress: bool = True):
     """Train the regression baseline on the same pairs; returns ``(ema model, config, metrics)``."""
     from ..flow.generate import load_flow
 
@@ -189,7 +198,7 @@ def train_regressor(config: dict, pairs_dir, run_dir=None, progress: bool = True
     bundle = load_flow(config["init"], stitch="heuristic")
     config["tokens"] = _token_block(bundle)
     config["model"] = {**config["model"], "token_dim": bundle.layout.dim, "max_panels": bundle.max_panels}
-    train, val = _sets(pairs_dir, bundle, progress)
+    train, val = _sets(pairs_dirs, bundle, progress)
     w, shift = float(config["loss"].get("exist_weight", 1.0)), int(config["loss"].get("shift", 0))
     t0 = time.time()
     loss_fn = lambda m, b, generator=None: regressor_loss(m, b, w, generator, shift)  # noqa: E731
