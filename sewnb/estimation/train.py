@@ -43,8 +43,8 @@ from ..models.image_flow import build_image_flow
 from ..models.regressor import build_regressor
 from .data import EstimationSet, concat, estimation_set, images_of, shifted
 
-_TRAIN = dict(steps=800, batch_size=16, lr=2e-4, weight_decay=0.0, lr_schedule="cosine", warmup=50,
-              grad_clip=1.0, val_every=200, ckpt_every=100, log_every=25, seed=0, ema_decay=0.99)
+_TRAIN = dict(steps=400, batch_size=16, lr=2e-4, weight_decay=0.0, lr_schedule="cosine", warmup=50,
+              grad_clip=1.0, val_every=100, ckpt_every=50, log_every=25, seed=0, ema_decay=0.99)
 _TUTORIAL = {
     "encoder": dict(in_channels=12, image_size=128, width=128, global_tokens=4, global_dim=128),
     "init": "flow_tutorial",
@@ -55,8 +55,9 @@ _TUTORIAL = {
 _PAPER = {**copy.deepcopy(_TUTORIAL), "train": {**_TRAIN, "steps": 100_000, "batch_size": 128, "lr": 1e-4,
                                                 "warmup": 2000, "val_every": 5000, "ckpt_every": 5000,
                                                 "ema_decay": 0.9999}}
-# tutorial: 800 steps of 16 pairs, about 20 minutes on one contended core; a few hundred pairs are
-# seen ~50 times each, so the images are shifted at random (loss.shift) against memorising them
+# tutorial: 400 steps of 16 pairs, about 20 minutes on one contended core; the few dozen to few
+# hundred pairs a laptop can drape are each seen many times, so the images are shifted at random
+# (loss.shift) against memorising them
 PRESETS = {"tutorial": _TUTORIAL, "paper": _PAPER}
 _REG_TUTORIAL = {"encoder": _TUTORIAL["encoder"], "model": dict(width=128, depth=4, heads=4),
                  "init": "flow_tutorial", "train": _TRAIN, "loss": dict(exist_weight=1.0, shift=6)}
