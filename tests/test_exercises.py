@@ -1,6 +1,6 @@
 """The notebooks' exercises: every reference solution passes its own check, every planted mistake
 fails with its hint, generic slips (a shape, a factor, one wrong entry) fail too, no hint shows an
-expected value, and every notebook (00-07, 09, 10) holds at least two exercises, each with its check cell."""
+expected value, and every notebook (00-10) holds at least two exercises, each with its check cell."""
 from __future__ import annotations
 
 import json
@@ -14,7 +14,8 @@ from sewnb.widgets.tour import notebooks_dir
 
 IDS = E.ids()
 NOTEBOOKS = ["00_tour", "01_sewing_patterns", "02_sdf_udf_samples", "03_panel_vae", "04_meshing_and_edges",
-             "05_latent_flow", "06_stitch_prediction", "07_draping", "09_pattern_completion", "10_refitting"]
+             "05_latent_flow", "06_stitch_prediction", "07_draping", "08_image_estimation", "09_pattern_completion",
+             "10_refitting"]
 
 
 def _values(ref) -> list[float]:
