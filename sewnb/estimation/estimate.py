@@ -80,12 +80,13 @@ def estimate_tokens(est: Estimator, sheets, n_samples: int = 1, seed: int = 0, c
     counts = probs.argmax(-1) if count == "argmax" else torch.multinomial(probs, 1, generator=g)[:, 0]
     counts = counts.clamp_min(1)
     feats = tuple(f.repeat_interleave(n, 0) for f in feats)
-    N = est.bundle.max_panels
-    mask = slot_mask(counts.numpy(), N)
+    N, n = est.bundle.max_panels, int(counts.max())  # integrate only the slots some garment uses
+    mask = slot_mask(counts.numpy(), n)
     sampling = est.info.config["sampling"]
-    x = sample(Conditioned(est.model, feats), (len(counts), N, est.bundle.layout.dim),
+    x = sample(Conditioned(est.model, feats), (len(counts), n, est.bundle.layout.dim),
                steps=steps or sampling["steps"], method=sampling["method"], generator=g, mask=mask, callback=callback)
-    return finish(x, mask)
+    pad = torch.zeros(len(counts), N - n, x.shape[-1], dtype=x.dtype)
+    return finish(torch.cat([x, pad], 1), slot_mask(counts.numpy(), N))
 
 
 def estimate_patterns(est: Estimator, sheets, names=None, n_samples: int = 1, seed: int = 0, count: str = "argmax",

@@ -80,9 +80,11 @@ def _images(model, batch, shift: int, generator):
 def flow_loss(model, batch, count_weight: float = 0.1, generator=None, shift: int = 0) -> tuple[torch.Tensor, dict]:
     """Conditional flow matching on a batch of pairs plus the panel-count cross-entropy."""
     feats = model.features(_images(model, batch, shift, generator))
-    loss, logs = set_loss(lambda x, t, mask=None: model.velocity(x, t, mask, feats), batch["x1"], batch["mask"],
-                          generator=generator)
-    ce = F.cross_entropy(model.count_logits(feats), batch["mask"].sum(1).long())
+    counts = batch["mask"].sum(1)
+    n = max(1, int(counts.max()))  # padding slots are masked out and the DiT has no slot order: drop them
+    loss, logs = set_loss(lambda x, t, mask=None: model.velocity(x, t, mask, feats), batch["x1"][:, :n],
+                          batch["mask"][:, :n], generator=generator)
+    ce = F.cross_entropy(model.count_logits(feats), counts.long())
     return loss + count_weight * ce, {"flow": loss.detach(), "count_ce": ce.detach()}
 
 
