@@ -3,8 +3,9 @@
 A pair's pattern is encoded into the flow checkpoint's token space (the VAE's posterior mean per
 panel, then the flow's standardisation and slot count; :func:`sewnb.flow.generate.tokens_of_patterns`),
 so the image-conditioned flow starts from the unconditional flow's weights and decodes with the
-same VAE. The tokens of a pair folder are cached in ``<pairs>/tokens_<flow>.npz`` together with
-the sha256 of the VAE weights they were encoded with; a cache from other weights is rebuilt.
+same VAE. The tokens of a pair folder are cached under ``SEWNB_CACHE/pair_tokens/`` (one file per
+folder and flow) with the sha256 of the VAE weights they were encoded with; a cache from other
+weights is rebuilt, and a pair folder is only read, never written.
 Garments with more panels than the flow's slots are left out and counted.
 """
 from __future__ import annotations
@@ -66,14 +67,19 @@ def shifted(images: torch.Tensor, max_shift: int, generator=None) -> torch.Tenso
 
 def _cached_tokens(pairs: PairSet, folder, bundle, progress: bool) -> dict:
     """``{name: raw-standardised tokens (N, D)}`` for every pair (cached on disk, see module doc)."""
+    import hashlib
+
     from tqdm.auto import tqdm
 
+    from ..core.config import cache_dir
     from ..core.fileio import atomic_open
     from ..flow.generate import tokens_of_patterns
     from ..pattern import load_pattern
 
     sha = bundle.info.config["tokens"]["vae_sha256"]
-    f = Path(folder) / f"tokens_{bundle.info.name}.npz"
+    where = hashlib.sha256(str(Path(folder).resolve()).encode()).hexdigest()[:16]
+    f = cache_dir() / "pair_tokens" / f"{Path(folder).name}_{where}_{bundle.info.name}.npz"
+    f.parent.mkdir(parents=True, exist_ok=True)
     have = {}
     if f.is_file():
         with np.load(f, allow_pickle=False) as d:
