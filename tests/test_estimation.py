@@ -294,3 +294,21 @@ def test_estimate_command_writes_specs_that_load_and_validate(tmp_path):
     for st in p.stitches:  # every stitch sews two edges that exist
         for name, e in (st.a, st.b):
             assert name in p.panels and 0 <= e < p.panels[name].n_edges
+
+
+def test_an_image_dit_from_unconditional_weights_starts_as_the_unconditional_model():
+    torch.manual_seed(0)
+    plain = DiT(DiTConfig(token_dim=7, width=16, depth=2, heads=2))
+    for p in plain.parameters():
+        nn.init.normal_(p, std=0.3)
+    image = DiT(DiTConfig(token_dim=7, width=16, depth=2, heads=2, patch_dim=6, context_dim=5))
+    missing, unexpected = image.load_state_dict(plain.state_dict(), strict=False)
+    assert not unexpected and all(("patch" in k) or ("cross" in k) or ("norm_c" in k) for k in missing)
+    x, t = torch.randn(2, 4, 7), torch.rand(2)
+    mask = torch.tensor([[1, 1, 1, 0], [1, 1, 1, 1]], dtype=torch.bool)
+    ref = plain(x, t, mask=mask)
+    out = image(x, t, mask=mask, patches=torch.randn(2, 9, 6), context=torch.randn(2, 3, 5))
+    assert torch.allclose(out, ref, atol=1e-5)  # zero gate, zero cross-attention output
+    image.blocks[0].patch_gate.data.fill_(0.5)
+    assert not torch.allclose(image(x, t, mask=mask, patches=torch.randn(2, 9, 6), context=torch.randn(2, 3, 5)),
+                              ref, atol=1e-4)

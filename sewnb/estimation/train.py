@@ -123,7 +123,7 @@ def _init_dit(dit, name: str) -> dict:
 
     src, _ = checkpoints.load(name, build_dit)
     missing, unexpected = dit.load_state_dict(src.state_dict(), strict=False)
-    new = {"patch_embedder", "cross", "norm_c"}
+    new = {"patch_embedder", "cross", "norm_c", "patch_gate"}
     if unexpected or any(not any(part in k.split(".") for part in new) for k in missing):
         raise ConfigError(f"the flow checkpoint {name!r} does not fit the estimation DiT "
                           f"(missing {missing[:3]}, unexpected {unexpected[:3]})")

@@ -14,7 +14,10 @@ maps a noisy set ``x_t`` (B, N, D), the flow time ``t`` (B,) and an optional glo
 * **An image** (paper 4.1): ``patches`` (B, P, patch_dim), an image's pixel-level patch tokens,
   are lifted to ``width`` channels and *concatenated* with the panel tokens, so self-attention
   mixes panels and image patches in every block (the patches are updated too; only the panel
-  slots are read out). ``context`` (B, G, context_dim), the image's global embedding as G tokens,
+  slots are read out). A learned gate per block, ``tanh(patch_gate)``, starting at 0, blends the
+  slots' attention over slots and patches into their attention over slots alone, so a DiT whose
+  blocks come from an unconditional model starts as that model and learns how much to look.
+  ``context`` (B, G, context_dim), the image's global embedding as G tokens,
   enters every block through a *cross-attention* branch after self-attention (as in PixArt-α;
   Chen et al. 2023): the panel slots query it, its output projection starts at zero. Either
   needs ``patch_dim`` / ``context_dim`` > 0 in the config.
@@ -148,8 +151,12 @@ class DiTBlock(nn.Module):
     (adaLN-Zero); with ``context_dim`` > 0 a cross-attention branch ``x + cross(LayerNorm(x), context)``
     sits between them."""
 
-    def __init__(self, width: int, heads: int, mlp_ratio: float = 4.0, context_dim: int = 0):
+    def __init__(self, width: int, heads: int, mlp_ratio: float = 4.0, context_dim: int = 0, patches: bool = False):
         super().__init__()
+        # tanh(patch_gate) blends the slots' attention over slots + image patches into their
+        # attention over slots alone; 0 at the start, so a block taken from an unconditional model
+        # computes exactly what it did (Flamingo's tanh gating; Alayrac et al. 2022)
+        self.patch_gate = nn.Parameter(torch.zeros(1)) if patches else None
         self.cross = CrossAttention(width, context_dim, heads) if context_dim > 0 else None
         self.norm_c = nn.LayerNorm(width, eps=1e-6) if context_dim > 0 else None
         hidden = int(width * mlp_ratio)
@@ -160,9 +167,16 @@ class DiTBlock(nn.Module):
         self.adaLN_modulation = nn.Sequential(nn.SiLU(), nn.Linear(width, 6 * width))
 
     def forward(self, x: torch.Tensor, c: torch.Tensor, key_mask: torch.Tensor | None = None,
-                context: torch.Tensor | None = None) -> torch.Tensor:
+                context: torch.Tensor | None = None, n_slots: int | None = None) -> torch.Tensor:
         shift_a, scale_a, gate_a, shift_m, scale_m, gate_m = self.adaLN_modulation(c).chunk(6, dim=-1)
-        x = x + gate_a.unsqueeze(1) * self.attn(modulate(self.norm1(x), shift_a, scale_a), key_mask)
+        h = modulate(self.norm1(x), shift_a, scale_a)
+        a = self.attn(h, key_mask)
+        if n_slots is not None and n_slots < x.shape[1] and self.patch_gate is not None:
+            N = n_slots  # the first N tokens are panel slots, the rest image patches
+            alone = self.attn(h[:, :N], None if key_mask is None else key_mask[:, :N])
+            slots = alone + torch.tanh(self.patch_gate) * (a[:, :N] - alone)
+            a = torch.cat([slots, a[:, N:]], dim=1)
+        x = x + gate_a.unsqueeze(1) * a
         if self.cross is not None and context is not None:
             x = x + self.cross(self.norm_c(x), context)
         return x + gate_m.unsqueeze(1) * self.mlp(modulate(self.norm2(x), shift_m, scale_m))
@@ -193,7 +207,8 @@ class DiT(nn.Module):
         self.t_embedder = TimestepEmbedder(W)
         self.cond_embedder = nn.Linear(cfg.cond_dim, W) if cfg.cond_dim > 0 else None
         self.patch_embedder = nn.Linear(cfg.patch_dim, W) if cfg.patch_dim > 0 else None
-        self.blocks = nn.ModuleList([DiTBlock(W, cfg.heads, cfg.mlp_ratio, cfg.context_dim) for _ in range(cfg.depth)])
+        self.blocks = nn.ModuleList([DiTBlock(W, cfg.heads, cfg.mlp_ratio, cfg.context_dim, cfg.patch_dim > 0)
+                                     for _ in range(cfg.depth)])
         self.final_layer = FinalLayer(W, cfg.token_dim)
         self.initialize_weights()
 
@@ -241,7 +256,7 @@ class DiT(nn.Module):
             if key_mask is not None:
                 key_mask = torch.cat([key_mask, key_mask.new_ones(B, patches.shape[1])], dim=1)
         for block in self.blocks:
-            h = block(h, c, key_mask, context)
+            h = block(h, c, key_mask, context, N)
         out = self.final_layer(h[:, :N], c)
         if mask is not None:
             out = out.masked_fill(~mask.unsqueeze(-1), 0.0)
