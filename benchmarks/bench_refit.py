@@ -1,6 +1,6 @@
 """Time of one refit at tutorial resolution, both representations, on one garment and body.
 
-    .venv/bin/python benchmarks/bench_refit.py [--spec FILE] [--body tall] [--steps 10] [--resolution 4] [--json FILE]
+    .venv/bin/python benchmarks/bench_refit.py [--spec FILE] [--body smaller] [--steps 10] [--resolution 4] [--json FILE]
 
 Default garment: the first two-panel skirt of ``data_samples/patterns``. The target is made first
 (two drapes and the transfer, timed apart); then each refit (latent, control points) runs its outer
@@ -19,7 +19,7 @@ import time
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--spec", default=None, help="GarmentCode spec (default: a two-panel skirt of data_samples)")
-    ap.add_argument("--body", default="tall", help="a target body of sewnb.refit.targets.BODIES")
+    ap.add_argument("--body", default="smaller", help="a target body of sewnb.refit.targets.BODIES")
     ap.add_argument("--steps", type=int, default=None)
     ap.add_argument("--resolution", type=float, default=None)
     ap.add_argument("--json", default=None)

@@ -5,7 +5,7 @@ CELLS = [
     md("""
     # 10 · Refitting a garment to a new body (Sec. 4.2)
 
-    **Aim.** A skirt fits the default body. A customer is taller and slimmer: what pattern gives
+    **Aim.** A skirt fits the default body. A customer is two to three sizes slimmer: what pattern gives
     *the same fit* on her? We build the garment she should wear — the skirt's drape carried onto her
     body — and then change the pattern until its drape on her body matches it. The pattern can be
     changed in two ways: through the panels' VAE latents (notebook 03), meshed afresh at every step
@@ -81,7 +81,7 @@ CELLS = [
     ds = GCDDataset(sewnb.data_dir() / "patterns")
     skirt = next(p for p in (ds.load(i) for i in ds.ids) if p.n_panels == 2)
     print(skirt.name, "panels:", ", ".join(skirt.panel_order), "| stitches:", len(skirt.stitches))
-    target = RT.make_target(skirt, RT.target_body("tall"), res)
+    target = RT.make_target(skirt, RT.target_body("smaller"), res)
     gm_s, r_s = target.source
     v_s, f_s, _ = gm_s.welded(r_s.x)
     print(f"source drape: {gm_s.n_vertices} vertices, {r_s.frames} frames, static: {r_s.static}")
@@ -89,7 +89,7 @@ CELLS = [
     """),
     code("""
     # NBVAL_IGNORE_OUTPUT
-    w, explorer = target_widget(target.source_body, v_s, {"height": 1.1})
+    w, explorer = target_widget(target.source_body, v_s, {"waist": 0.82, "hips": 0.85, "bust": 0.85})
     w
     """),
     code("""
@@ -102,7 +102,8 @@ CELLS = [
     md("""
     ## Practical 2: refit, latent against control points
 
-    The target body of the evaluation, `tall` (10 % taller), is the one made above. Before any refit,
+    The target body is one of the evaluation's, `smaller` (circumferences about 15 % smaller), made
+    above. Before any refit,
     the *unrefitted* skirt draped on her body is compared with $\\mathcal M_t$; each refit starts from
     that drape. The progress bar shows the loss of every step; the best step is kept.
     """),
