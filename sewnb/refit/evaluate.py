@@ -30,7 +30,7 @@ import numpy as np
 
 from ..core.errors import SewnbError
 from . import loss as L
-from .optimize import RefitConfig, drape_cold, mesh_quality, refit, scores
+from .optimize import RefitConfig, drape_cold, mesh_quality, refit, remeshed_quality, scores
 
 FAMILIES = ("skirt", "dress", "top", "pants")
 
@@ -74,7 +74,6 @@ class PairResult:
 def evaluate_pair(pattern, body, body_name: str, vae, vae_config, cfg: RefitConfig, progress: bool = False,
                   methods=("latent", "control points")) -> PairResult:
     """The refits (``methods``) of one garment on one target body."""
-    from ..sim.panel_mesh import mesh_panels
     from .control import ControlPoints
     from .latent import Latents
     from .targets import make_target
@@ -103,10 +102,7 @@ def evaluate_pair(pattern, body, body_name: str, vae, vae_config, cfg: RefitConf
             chains = {(n, i): c for n, m in r.meshes.items() for i, c in enumerate(m.chains)}
             lengths = np.array([[_len(r.meshes[a[0]], chains[a]), _len(r.meshes[b[0]], chains[b])]
                                 for a, b in (st.sides for st in pattern.stitches)]).reshape(-1, 2)
-            try:
-                remeshed = mesh_quality(mesh_panels(r.pattern, res))
-            except SewnbError:
-                remeshed = float("nan")
+            remeshed = remeshed_quality(r.pattern, res)
             row.update(chamfer_after=after["chamfer_cm"],
                        reduction=1.0 - after["chamfer_cm"] / max(before["chamfer_cm"], 1e-9),
                        seam_mismatch=float(L.seam_mismatch(lengths, ratio0).max(initial=0.0)),

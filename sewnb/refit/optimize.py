@@ -59,6 +59,18 @@ def mesh_quality(meshes: dict) -> float:
     return float(np.concatenate(q).mean())
 
 
+def remeshed_quality(pattern, resolution: float) -> float:
+    """:func:`mesh_quality` of a pattern triangulated afresh by the drape's mesher; nan when a
+    panel cannot be triangulated (a written edge fit that crosses another edge)."""
+    from ..core.errors import SewnbError
+    from ..sim.panel_mesh import mesh_panels
+
+    try:
+        return mesh_quality(mesh_panels(pattern, resolution))
+    except SewnbError:
+        return float("nan")
+
+
 def refit(rep, target, cfg: RefitConfig | None = None, progress: bool = False, callback=None) -> RefitResult:
     """Refit ``rep`` (:class:`sewnb.refit.latent.Latents` or :class:`sewnb.refit.control.ControlPoints`)
     to ``target`` (:class:`sewnb.refit.targets.Target`); ``callback(step, row)`` sees every step."""

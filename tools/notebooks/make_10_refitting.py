@@ -26,7 +26,7 @@ CELLS = [
     from sewnb.refit import targets as RT
     from sewnb.refit.control import ControlPoints
     from sewnb.refit.latent import Latents
-    from sewnb.refit.optimize import RefitConfig, drape_cold, mesh_quality, refit, scores
+    from sewnb.refit.optimize import RefitConfig, drape_cold, refit, scores
     from sewnb.refit.drape_step import StepConfig
     from sewnb.widgets import drape as dd
     from sewnb.widgets.refit import draw_refit, target_widget
@@ -77,7 +77,7 @@ CELLS = [
     """),
     code("""
     res = sewnb.by_mode(quick=6.0, full=4.0)       # cm: the panel triangles
-    steps = sewnb.by_mode(quick=3, full=10)        # outer steps (drapes) per refit
+    steps = sewnb.by_mode(quick=2, full=10)        # outer steps (drapes) per refit
     ds = GCDDataset(sewnb.data_dir() / "patterns")
     skirt = next(p for p in (ds.load(i) for i in ds.ids) if p.n_panels == 2)
     print(skirt.name, "panels:", ", ".join(skirt.panel_order), "| stitches:", len(skirt.stitches))
@@ -166,13 +166,14 @@ CELLS = [
     starting triangulation along. Both are also measured triangulated afresh from the written pattern.
     """),
     code("""
-    from sewnb.sim.panel_mesh import mesh_panels, triangle_quality
+    from sewnb.refit.optimize import remeshed_quality
+    from sewnb.sim.panel_mesh import triangle_quality
     rows, fig, ax = [], plt.figure(figsize=(5, 3)), plt.gca()
     for k, r in runs.items():
         q = np.concatenate([triangle_quality(m.vertices, m.faces) for m in r.meshes.values()])
         ax.hist(q, bins=30, range=(0, 1), alpha=0.5, label=k)
         rows.append({"refit": k, "mean q": q.mean(), "q < 0.5 (%)": 100 * (q < 0.5).mean(),
-                     "mean q, remeshed": mesh_quality(mesh_panels(r.pattern, res))})
+                     "mean q, remeshed": remeshed_quality(r.pattern, res)})
     ax.set_xlabel("q"); ax.legend(fontsize=8); plt.show()
     show(rows)
     assert all(0 < row["mean q"] <= 1 for row in rows)
