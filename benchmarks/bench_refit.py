@@ -1,6 +1,7 @@
 """Time of one refit at tutorial resolution, both representations, on one garment and body.
 
-    .venv/bin/python benchmarks/bench_refit.py [--spec FILE] [--body smaller] [--steps 10] [--resolution 4] [--json FILE]
+    .venv/bin/python benchmarks/bench_refit.py [--spec FILE] [--body smaller] [--steps 10] [--resolution 4]
+        [--json FILE]
 
 Default garment: the first two-panel skirt of ``data_samples/patterns``. The target is made first
 (two drapes and the transfer, timed apart); then each refit (latent, control points) runs its outer
