@@ -55,9 +55,9 @@ _TUTORIAL = {
 _PAPER = {**copy.deepcopy(_TUTORIAL), "train": {**_TRAIN, "steps": 100_000, "batch_size": 128, "lr": 1e-4,
                                                 "warmup": 2000, "val_every": 5000, "ckpt_every": 5000,
                                                 "ema_decay": 0.9999}}
-# tutorial: 400 steps of 16 pairs, about 20 minutes on one contended core; the few dozen to few
-# hundred pairs a laptop can drape are each seen many times, so the images are shifted at random
-# (loss.shift) against memorising them
+# tutorial: 400 steps of 16 pairs, 3 minutes on one core (6 beside other jobs); the hundred or so
+# pairs a laptop drapes in a tutorial's time are each seen many times, so the images are shifted at
+# random (loss.shift) against memorising them
 PRESETS = {"tutorial": _TUTORIAL, "paper": _PAPER}
 _REG_TUTORIAL = {"encoder": _TUTORIAL["encoder"], "model": dict(width=128, depth=4, heads=4),
                  "init": "flow_tutorial", "train": _TRAIN, "loss": dict(exist_weight=1.0, shift=6)}
