@@ -144,7 +144,9 @@ def _evaluate(args) -> int:
     config.setup(args.seed, verbose=False)
     est = load_estimator(args.checkpoint, stitch=args.stitch)
     reg = None if args.baseline == "none" else load_estimator(args.baseline, stitch=args.stitch)
-    res = evaluate_estimate(est, reg, args.data, args.split, args.limit, args.seed, args.write, args.dsr)
+    res = evaluate_estimate(est, reg, args.data, args.split, args.limit, args.seed, args.write)
+    if args.dsr is not None:
+        _add_dsr(res["rows"], args.dsr)
     load = os.getloadavg()[0]
     emit(res["rows"], f"estimation on {res['garments']} {args.split} pairs of {args.data} "
                       f"({res['dropped_too_many_panels']} left out: more panels than slots; load {load:.2f})",
@@ -152,6 +154,20 @@ def _evaluate(args) -> int:
                                          "data": str(args.data), "split": args.split, "load": load,
                                          "command": command_line(), "per_garment": res["per_garment"]})
     return 0
+
+
+def _add_dsr(table: list[dict], root) -> None:
+    """Each method's DSR from the ``drape --rows ROOT/<method>`` rows, where that folder has rows."""
+    from pathlib import Path
+
+    from ..sim.dsr import summarize
+    from .drape import read_rows
+
+    for row in table:
+        d = Path(root) / row["method"]
+        if any(d.glob("*/*_drape.json")):
+            s = summarize(read_rows(d))
+            row.update(dsr=s["dsr"], dsr_n=s["samples"])
 
 
 SUBCOMMANDS = {

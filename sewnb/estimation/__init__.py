@@ -5,7 +5,7 @@
 * :mod:`.train` - the image-conditioned flow (conditional flow matching + a panel-count head) and
   the regression baseline;
 * :mod:`.estimate` - sampling, decoding and sewing estimates;
-* :mod:`.evaluate` - Panel IoU, Trans/Rot L2, #Panel, #Edge, stitch P/R/F1 (and DSR), ours against
+* :mod:`.evaluate` - Panel IoU, Trans/Rot L2, #Panel, #Edge, stitch P/R/F1, ours against
   the baseline and the VAE round-trip ceiling.
 
 Commands: ``python -m sewnb pairs``, ``train estimate``, ``train regressor``, ``estimate``,

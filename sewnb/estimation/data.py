@@ -21,7 +21,7 @@ from .pairs import PairSet, load_pairs, sheet_channels
 
 @dataclass
 class EstimationSet(torch.utils.data.Dataset):
-    """Items ``{"sheet": uint8 (2s, 2s, 3), "x1": (N, D), "mask": (N,), "count": ()}``."""
+    """Items ``{"sheet": uint8 (2s, 2s, 3), "x1": (N, D), "mask": (N,)}``."""
 
     names: list
     sheets: torch.Tensor   # uint8 (G, 2s, 2s, 3)
@@ -34,7 +34,7 @@ class EstimationSet(torch.utils.data.Dataset):
         return len(self.names)
 
     def __getitem__(self, i: int) -> dict:
-        return {"sheet": self.sheets[i], "x1": self.x1[i], "mask": self.mask[i], "count": self.mask[i].sum()}
+        return {"sheet": self.sheets[i], "x1": self.x1[i], "mask": self.mask[i]}
 
 
 def concat(sets: list[EstimationSet]) -> EstimationSet:

@@ -37,13 +37,20 @@ class Estimator:
     kind: str  # "flow" | "regressor"
 
 
+def _is_regressor(config: dict) -> bool:
+    return "max_panels" in config.get("model", {})  # the regressor's config names its slots; the flow's DiT does not
+
+
+def _build(config: dict) -> torch.nn.Module:
+    return (build_regressor if _is_regressor(config) else build_image_flow)(config)
+
+
 def load_estimator(name: str = "estimate_tutorial", stitch: str = "stitch_tutorial", root=None) -> Estimator:
     """The checkpoint ``name`` (an image flow or a regressor, from its config) with its decoding bundle."""
     from ..learn import checkpoints
 
-    info = checkpoints.read_info(name, root=root)
-    kind = "regressor" if "max_panels" in info.config.get("model", {}) else "flow"
-    model, info = checkpoints.load(name, build_regressor if kind == "regressor" else build_image_flow, root=root)
+    model, info = checkpoints.load(name, _build, root=root)
+    kind = "regressor" if _is_regressor(info.config) else "flow"
     init = info.config["init"]  # the flow it started from: beside it, else in the default store
     bundle = load_flow(init, stitch=stitch, root=root if checkpoints.exists(init, root) else None)
     if info.config["tokens"]["stats"] != bundle.info.config["tokens"]["stats"]:

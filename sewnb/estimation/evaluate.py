@@ -34,8 +34,6 @@ from ..flow.tokens import panel_placement
 from ..pattern import Pattern, Stitch
 from ..pattern import metrics as M
 
-METHODS = ("ours", "baseline", "ceiling")
-
 
 def match_panels(pred, true) -> tuple[np.ndarray, np.ndarray]:
     """Hungarian matching of ``pred``'s and ``true``'s panels (indices into ``panel_order``)."""
@@ -117,7 +115,6 @@ def estimate_all(methods: dict, sheets, truth_tokens, names, bundle, seed: int =
     from .estimate import estimate_tokens
 
     out = {}
-    thr = 0.0
     for m, est in methods.items():
         res = []
         for i in tqdm(range(0, len(sheets), batch), desc=m, disable=not progress):
@@ -126,13 +123,13 @@ def estimate_all(methods: dict, sheets, truth_tokens, names, bundle, seed: int =
                 x = np.asarray(truth_tokens[i:i + batch])
             else:
                 x = estimate_tokens(est, sheets[i:i + batch], 1, seed + i).numpy()
-            res += decode_tokens(x, bundle.vae, bundle.stats, bundle.layout, thr, stitch=bundle.stitcher, names=nm)
+            res += decode_tokens(x, bundle.vae, bundle.stats, bundle.layout, 0.0, stitch=bundle.stitcher, names=nm)
         out[m] = res
     return out
 
 
 def evaluate_estimate(est, regressor, pairs_dir, split: str = "test", limit: int | None = None, seed: int = 0,
-                      write=None, dsr_rows=None, progress: bool = True) -> dict:
+                      write=None, progress: bool = True) -> dict:
     """Ours, the baseline and the ceiling on the pairs of ``split`` (one table; module docstring)."""
     from ..pattern import load_pattern, save_pattern
     from .data import estimation_set
@@ -153,26 +150,7 @@ def evaluate_estimate(est, regressor, pairs_dir, split: str = "test", limit: int
                 if d["pattern"] is not None:
                     p = d["pattern"]
                     save_pattern(p, Path(write) / m / p.name / f"{p.name}_specification.json")
-        s = summarize(rows)
-        if dsr_rows is not None:
-            s.update(_dsr(dsr_rows, m))
-        table.append({"method": m, **s})
+        table.append({"method": m, **summarize(rows)})
         per[m] = rows
     return {"rows": table, "per_garment": per, "dropped_too_many_panels": data.dropped, "garments": len(data)}
 
-
-def _dsr(root, method: str) -> dict:
-    """DSR of ``drape --rows ROOT/<method>`` rows, when that folder exists."""
-    from pathlib import Path
-
-    from ..sim.dsr import summarize as dsr_summary
-
-    d = Path(root) / method
-    files = sorted(d.glob("*/*_drape.json"))
-    if not files:
-        return {}
-    import json
-
-    rows = [json.loads(f.read_text())["row"] for f in files]
-    s = dsr_summary(rows)
-    return {"dsr": s["dsr"], "dsr_n": s["samples"]}

@@ -103,8 +103,7 @@ def render_pairs(rows: list[dict], specs, out, body_spec=None, pants_apart: bool
     body_meshes = {}  # one mesh per body pose: with the legs apart for pants, or not
     drapes = Path(drapes if drapes is not None else Path(out) / "drapes")
     kept = []
-    todo = [(r, s) for r, s in zip(rows, specs) if "diverged" not in r.get("failures", ["build"])
-            and "build" not in r.get("failures", []) and set(r.get("failures", [])) <= set(allow)]
+    todo = [(r, s) for r, s in zip(rows, specs) if set(r.get("failures", ["build"])) <= set(allow)]
     for r, s in tqdm(todo, desc="render", disable=not progress):
         name = r["name"]
         if not sheet_path(out, name).is_file():
