@@ -116,12 +116,8 @@ def regressor_loss(model, batch, exist_weight: float = 1.0, generator=None, shif
     return mse + exist_weight * bce, {"tokens": mse.detach(), "exist": bce.detach()}
 
 
-def _init_dit(dit, name: str) -> dict:
-    """Load the unconditional flow ``name``'s weights into ``dit`` (its image parts stay new)."""
-    from ..learn import checkpoints
-    from ..models.dit import build_dit
-
-    src, _ = checkpoints.load(name, build_dit)
+def _init_dit(dit, src, name: str) -> dict:
+    """Load the unconditional flow ``src``'s (checkpoint ``name``) weights into ``dit``; its image parts stay new."""
     missing, unexpected = dit.load_state_dict(src.state_dict(), strict=False)
     new = {"patch_embedder", "cross", "norm_c", "patch_gate"}
     if unexpected or any(not any(part in k.split(".") for part in new) for k in missing):
@@ -184,7 +180,7 @@ def train_estimator(config: dict, pairs_dirs, run_dir=None, progress: bool = Tru
     config["tokens"] = _token_block(bundle)
     train, val = _sets(pairs_dirs, bundle, progress)
     model = build_image_flow(config)
-    init = _init_dit(model.dit, config["init"])
+    init = _init_dit(model.dit, bundle.model, config["init"])
     w, shift = float(config["loss"].get("count_weight", 0.1)), int(config["loss"].get("shift", 0))
     t0 = time.time()
     loss_fn = lambda m, b, generator=None: flow_loss(m, b, w, generator, shift)  # noqa: E731
