@@ -196,6 +196,17 @@ def drape_all(specs, body_spec, cfg_kw: dict, out=None, rows_dir=None, workers: 
     return [done[i] if i in done else next(it) for i in range(len(specs))]
 
 
+def check_drape_options(args) -> None:
+    """``--resolution``, ``--limit``, ``--max-frames`` and ``--workers`` as ``drape`` and ``pairs`` accept them."""
+    from ..core.errors import ConfigError
+
+    if not MIN_RESOLUTION_CM <= args.resolution < float("inf"):  # a finer grid meshes for hours
+        raise ConfigError(f"--resolution must be at least {MIN_RESOLUTION_CM} cm, got {args.resolution}")
+    for name in ("limit", "max_frames", "workers"):
+        if getattr(args, name) is not None and getattr(args, name) < 1:
+            raise ConfigError(f"--{name.replace('_', '-')} must be at least 1, got {getattr(args, name)}")
+
+
 def run(args) -> int:
     from ..core import config
     from ..core.errors import ConfigError
@@ -204,11 +215,7 @@ def run(args) -> int:
     from ..sim.dsr import summarize
 
     config.setup(0, verbose=False)
-    if not MIN_RESOLUTION_CM <= args.resolution < float("inf"):  # a finer grid meshes for hours
-        raise ConfigError(f"--resolution must be at least {MIN_RESOLUTION_CM} cm, got {args.resolution}")
-    for name in ("limit", "max_frames", "workers"):
-        if getattr(args, name) is not None and getattr(args, name) < 1:
-            raise ConfigError(f"--{name.replace('_', '-')} must be at least 1, got {getattr(args, name)}")
+    check_drape_options(args)
     specs = drape_specs(args.data)[: args.limit]
     body = load_body(args.body)
     body.grid(1.0)  # build and cache the SDF grids once, before the workers

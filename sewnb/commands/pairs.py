@@ -40,16 +40,12 @@ def run(args) -> int:
     from ..sim.body import drape_body, load_body
     from ..sim.config import DrapeConfig
     from ..sim.dsr import summarize
-    from .drape import MIN_RESOLUTION_CM, drape_all, drape_specs
+    from .drape import check_drape_options, drape_all, drape_specs
 
     config.setup(0, verbose=False)
-    for name in ("limit", "workers", "max_frames"):
-        if getattr(args, name) is not None and getattr(args, name) < 1:
-            raise ConfigError(f"--{name.replace('_', '-')} must be at least 1, got {getattr(args, name)}")
+    check_drape_options(args)
     if args.size < 16 or args.size % 16:
         raise ConfigError(f"--size must be a positive multiple of 16, got {args.size}")
-    if not MIN_RESOLUTION_CM <= args.resolution < float("inf"):
-        raise ConfigError(f"--resolution must be at least {MIN_RESOLUTION_CM} cm, got {args.resolution}")
     from pathlib import Path
 
     out = Path(args.out)
