@@ -187,6 +187,13 @@ def drape_all(specs, body_spec, cfg_kw: dict, out=None, rows_dir=None, workers: 
         if done:
             print(f"resuming: {len(done)} of {len(specs)} samples were draped with this configuration in {rows_dir}")
     jobs = [(str(s), body_spec, cfg_kw, out, rows_dir, run_key) for i, s in enumerate(specs) if i not in done]
+    if jobs:  # build and cache the SDF grids once, before the workers: the body and the one pants get
+        from ..sim.body import drape_body, load_body
+        from ..sim.config import DrapeConfig
+
+        body = load_body(body_spec)
+        body.grid(1.0)
+        drape_body(["pant"], body, DrapeConfig(**cfg_kw).pants_apart).grid(1.0)
     if workers > 1 and len(jobs) > 1:
         with mp.get_context("spawn").Pool(workers) as pool:
             new = list(tqdm(pool.imap(_work, jobs), total=len(jobs), desc=desc))
@@ -217,15 +224,13 @@ def run(args) -> int:
     config.setup(0, verbose=False)
     check_drape_options(args)
     specs = drape_specs(args.data)[: args.limit]
-    body = load_body(args.body)
-    body.grid(1.0)  # build and cache the SDF grids once, before the workers
+    load_body(args.body)  # a body that cannot be read fails here, before any work
     cfg_kw = {"resolution": args.resolution}
     if args.max_frames:
         cfg_kw["max_frames"] = args.max_frames
     from dataclasses import fields
     from fractions import Fraction
 
-    from ..sim.body import drape_body
     from ..sim.config import DrapeConfig
 
     types = {f.name: f.type for f in fields(DrapeConfig)}
@@ -242,7 +247,6 @@ def run(args) -> int:
         cfg_kw["prewrap"] = args.prewrap
     if args.weld_distance is not None:
         cfg_kw["weld_distance"] = args.weld_distance
-    drape_body(["pant"], body, DrapeConfig(**cfg_kw).pants_apart).grid(1.0)  # the body a garment with pants gets
     rows_dir = args.rows if args.rows is not None else args.out
     rows = drape_all(specs, args.body, cfg_kw, args.out, rows_dir, args.workers, resume=not args.no_resume)
     table = [table_row(r) for r in rows]

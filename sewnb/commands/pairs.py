@@ -37,7 +37,6 @@ def run(args) -> int:
     from ..core.errors import ConfigError
     from ..core.report import emit
     from ..estimation.pairs import render_pairs, rendered, write_split
-    from ..sim.body import drape_body, load_body
     from ..sim.config import DrapeConfig
     from ..sim.dsr import summarize
     from .drape import check_drape_options, drape_all, drape_specs
@@ -61,9 +60,6 @@ def run(args) -> int:
         specs = [s for s in specs if spec_id(s) in ids]
     specs = specs[: args.limit]
     cfg_kw = {"resolution": args.resolution, "max_frames": args.max_frames}
-    body = load_body(None)
-    body.grid(1.0)
-    drape_body(["pant"], body, DrapeConfig(**cfg_kw).pants_apart).grid(1.0)
     t0 = time.time()
     rows = drape_all(specs, None, cfg_kw, out / "drapes", out / "drapes", args.workers)
     t_drape = time.time() - t0
