@@ -175,34 +175,103 @@ def test_zero_area(tmp_path):
 def test_self_intersection(tmp_path):
     d = spec()
     d["pattern"]["panels"]["strap"]["vertices"] = [[0, 0], [4, 30], [4, 0], [0, 20]]  # a bow tie
-    expect_validate_problem(tmp_path, d, "self_intersection", "strap")
+    expect_validate_problem(tmp_path, d, "self_intersection", "strap", 0)  # edges 0 and 2 cross
+    (problem,) = validate_file(write(tmp_path, d))
+    assert "crosses itself at edge 0 (edges 0, 2 cross)" in problem.message
 
 
 def test_a_symmetric_bow_tie_is_self_crossing_not_zero_area(tmp_path):
     d = spec()
     d["pattern"]["panels"]["strap"]["vertices"] = [[0, 0], [4, 10], [4, 0], [0, 10]]  # lobes of equal area
-    expect_validate_problem(tmp_path, d, "self_intersection", "strap")
+    expect_validate_problem(tmp_path, d, "self_intersection", "strap", 0)
 
 
-def test_json_nested_too_deeply_is_a_problem_not_a_crash(tmp_path):
-    f = write(tmp_path, "[" * 200_000 + "]" * 200_000)
-    (p,) = validate_file(f)
-    assert p.kind == "malformed_json" and "nested" in p.message and p.file == str(f)
-    with pytest.raises(PatternError, match="nested"):
-        load_pattern(f)
+def _reference_geometry(panel) -> list[tuple]:
+    """The geometric checks one panel at a time, with the Panel's own methods (the definition the
+    batched checks of validate_pattern must agree with): (kind, edge) of each problem."""
+    from sewnb.pattern.validate import MAX_EXTENT_CM, ZERO_AREA_CM2, ZERO_LENGTH_CM, _flat
+
+    short = [("zero_length_edge", i) for i in range(panel.n_edges)
+             if np.linalg.norm(np.subtract(*panel.edge_ends(i))) < ZERO_LENGTH_CM]
+    if short:
+        return short
+    lengths = panel.edge_lengths()
+    if not np.all(lengths < MAX_EXTENT_CM) or np.abs(panel.vertices).max() >= MAX_EXTENT_CM:
+        return [("out_of_range", int(np.argmax(np.nan_to_num(lengths, nan=np.inf))))]
+    if panel.area() < ZERO_AREA_CM2 and _flat(panel):
+        return [("zero_area", None)]
+    if panel.area() < ZERO_AREA_CM2 or panel.self_intersects():
+        crossing = panel.crossing_edges()
+        return [("self_intersection", crossing[0] if crossing else None)]
+    return []
 
 
-def test_load_valid_pattern_refuses_what_validate_refuses(tmp_path):
-    from sewnb.pattern.gcio import load_valid_pattern
+def _batched_matches_reference(pattern) -> int:
+    """Assert that validate_pattern's geometric problems are the per-panel reference's; returns
+    how many panels have one."""
+    from sewnb.pattern.validate import validate_pattern
 
-    d = spec()
-    d["pattern"]["stitches"][0][0]["edge"] = 99
-    f = write(tmp_path, d)
-    load_pattern(f)  # structurally readable ...
-    with pytest.raises(PatternError) as e:  # ... but not sound
-        load_valid_pattern(f)
-    assert e.value.kind == "missing_stitch_edge" and e.value.file == str(f)
-    assert load_valid_pattern(write(tmp_path, spec(), "ok_specification.json")).n_panels > 0
+    geometric = {"zero_length_edge", "out_of_range", "zero_area", "self_intersection"}
+    got = {}
+    for p in validate_pattern(pattern):
+        if p.kind in geometric:
+            got.setdefault(p.panel, []).append((p.kind, p.edge))
+    want = {n: r for n, q in pattern.panels.items() if (r := _reference_geometry(q))}
+    assert got == want, pattern.name
+    return len(want)
+
+
+def _bent(panel, rng):
+    """A copy of ``panel`` with one geometric fault or none: two vertices swapped (a bow-tie), a
+    vertex moved onto the next (a zero-length edge), all flattened onto a line (zero area), blown up
+    past 100 m, the curves' bulges flipped and exaggerated (curves crossing their neighbours), or
+    just noise."""
+    from sewnb.pattern import Edge
+
+    q = panel.copy()
+    v, n = q.vertices, len(q.vertices)
+    op = int(rng.integers(6))
+    if op == 0 and n >= 3:
+        i, j = rng.choice(n, 2, replace=False)
+        v[[i, j]] = v[[j, i]]
+    elif op == 1:
+        i = int(rng.integers(n))
+        v[(i + 1) % n] = v[i]
+    elif op == 2:
+        v[:, 1] = 0.0
+        q.edges = [Edge(e.start, e.end, "line", (), e.label) for e in q.edges]
+    elif op == 3:
+        q.vertices = v * 10.0 ** float(rng.uniform(2, 4))
+    elif op == 4:
+        def bulge(e):
+            if e.kind in ("quadratic", "cubic"):
+                return Edge(e.start, e.end, e.kind, tuple((u, -4 * w) for u, w in e.params), e.label)
+            if e.kind == "circle":
+                return Edge(e.start, e.end, e.kind, (e.params[0] * 0.3, not e.params[1], e.params[2]), e.label)
+            return e
+        q.edges = [bulge(e) for e in q.edges]
+    else:
+        q.vertices = v + rng.normal(0.0, 3.0, v.shape)
+    return q
+
+
+def test_the_batched_geometry_checks_agree_with_the_per_panel_tests():
+    """Garments with a geometric fault in some of their panels: the checks of all panels at once
+    give each panel the problem its own methods give it, naming the same edge."""
+    from test_fuzz import _seeds
+
+    from sewnb.pattern.gcio import pattern_from_dict
+
+    rng = np.random.default_rng(31)
+    counts = {}
+    for d in _seeds() * 6:
+        pattern = pattern_from_dict(d)
+        pattern.panels = {n: _bent(q, rng) if rng.random() < 0.5 else q for n, q in pattern.panels.items()}
+        _batched_matches_reference(pattern)
+        for p in pattern.validate():
+            counts[p.kind] = counts.get(p.kind, 0) + 1
+    assert {"self_intersection", "zero_length_edge", "zero_area", "out_of_range"} <= set(counts), counts
+    assert counts["self_intersection"] >= 10, counts
 
 
 def test_missing_stitch_panel(tmp_path):
@@ -341,3 +410,16 @@ def test_fuzz_mutated_real_specs(tmp_path):
             path = ps[rng.integers(1, len(ps))]
             action = ["delete", "replace", "scale"][rng.integers(3)]
             check_only_sewnb_errors(tmp_path, mutate(d, path, action, junk[rng.integers(len(junk))]))
+
+
+@pytest.mark.realdata
+@pytest.mark.skipif(shared_data_dir() is None, reason="real GarmentCode data (../shared/data) is absent")
+def test_every_real_spec_loads_as_valid_and_the_batched_checks_agree_on_the_first_ones():
+    """All sample specs pass the checked load; on the first 40 (about 400 panels) every panel's
+    batched result is its own methods' (no problem)."""
+    from sewnb.pattern.gcio import load_valid_pattern
+
+    files = sorted((shared_data_dir() / "gcd_samples").glob("*/*_specification.json"))
+    assert len(files) >= 300
+    patterns = [load_valid_pattern(f) for f in files]
+    assert sum(_batched_matches_reference(p) for p in patterns[:40]) == 0

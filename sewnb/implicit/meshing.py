@@ -416,34 +416,6 @@ def mesh_to_panel(mesh: PanelMesh, frame, name: str, fit: bool = True, ccw: bool
     return Panel(name, verts, _fitted_edges(pts, pos, verts, cell_cm, tol_cm, rel_tol), **kw)
 
 
-def _crossing_edges(panel, spacing: float = 0.5) -> list[int]:
-    """Edges of a panel whose curve meets another edge away from their shared corners (or itself),
-    most meetings first."""
-    from shapely.geometry import LineString, Point
-
-    n = panel.n_edges
-    lines = [LineString(panel.edge_sample(i, spacing=spacing)) for i in range(n)]
-    hits = np.zeros(n, int)
-    for i in range(n):
-        if not lines[i].is_simple:
-            hits[i] += 1
-        for j in range(i + 1, n):
-            meet = lines[i].intersection(lines[j])
-            if meet.is_empty:
-                continue
-            shared = [panel.vertices[panel.edges[i].end]] if j == i + 1 else []
-            if i == 0 and j == n - 1:
-                shared.append(panel.vertices[panel.edges[0].start])
-            corners = [Point(c).buffer(1e-6) for c in shared]
-            rest = meet
-            for c in corners:
-                rest = rest.difference(c)
-            if not rest.is_empty:
-                hits[i] += 1
-                hits[j] += 1
-    return [int(i) for i in np.argsort(-hits, kind="stable") if hits[i] > 0]
-
-
 def untangle(panel):
     """A panel whose outline does not cross itself: a fitted curve that overshoots a corner or cuts
     across a neighbour (edge fits of a noisy loop can) is replaced by the straight line between its
@@ -456,7 +428,7 @@ def untangle(panel):
         return panel, 0
     out, changed = panel.copy(), 0
     while out.self_intersects():
-        curved = [i for i in _crossing_edges(out) if out.edges[i].kind != "line"]
+        curved = [i for i in out.crossing_edges() if out.edges[i].kind != "line"]
         if not curved:
             break
         e = out.edges[curved[0]]

@@ -303,7 +303,7 @@ def validate_file(path) -> list[Problem]:
     """Every problem of a spec file: structural ones from the reader, then the pattern's."""
     pattern, problems = read_pattern_file(path)
     if pattern is not None:
-        problems = problems + validate_pattern(pattern, file=str(path))
+        problems = problems + validate_pattern(pattern, file=str(path), structure=False)
     return problems
 
 
@@ -315,7 +315,7 @@ def load_valid_pattern(path) -> Pattern:
     is parsed once."""
     pattern, problems = read_pattern_file(path)
     if pattern is not None:
-        problems = problems + validate_pattern(pattern, file=str(path))
+        problems = problems + validate_pattern(pattern, file=str(path), structure=False)
     raise_first(problems)
     return pattern
 

@@ -19,6 +19,7 @@ import numpy as np
 
 KINDS = ("line", "quadratic", "cubic", "circle")
 N_CONTROL = {"quadratic": 1, "cubic": 2}
+MAX_POINTS_PER_EDGE = 4096  # spacing-based sampling never exceeds this (absurd edges stay cheap)
 
 # Gauss-Legendre nodes on [0, 1] for composite arc-length quadrature (8 panels x 8 nodes).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)

@@ -14,9 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import geometry as G
+from .geometry import MAX_POINTS_PER_EDGE
 from .validate import raise_first, validate_pattern
-
-MAX_POINTS_PER_EDGE = 4096  # spacing-based sampling never exceeds this (absurd edges stay cheap)
 
 
 @dataclass
@@ -218,6 +217,33 @@ class Panel:
         if len(p) < 3:
             return True
         return not LinearRing(p).is_simple
+
+    def crossing_edges(self, spacing: float = 0.5) -> list[int]:
+        """Edges whose curve meets another edge away from their shared corners (or meets itself),
+        most meetings first; empty for an outline that does not cross itself (shapely, each edge
+        sampled every ``spacing`` cm)."""
+        from shapely.geometry import LineString, Point
+
+        n = self.n_edges
+        lines = [LineString(self.edge_sample(i, spacing=spacing)) for i in range(n)]
+        hits = np.zeros(n, int)
+        for i in range(n):
+            if not lines[i].is_simple:
+                hits[i] += 1
+            for j in range(i + 1, n):
+                meet = lines[i].intersection(lines[j])
+                if meet.is_empty:
+                    continue
+                shared = [self.vertices[self.edges[i].end]] if j == i + 1 else []
+                if i == 0 and j == n - 1:
+                    shared.append(self.vertices[self.edges[0].start])
+                rest = meet
+                for c in shared:
+                    rest = rest.difference(Point(c).buffer(1e-6))
+                if not rest.is_empty:
+                    hits[i] += 1
+                    hits[j] += 1
+        return [int(i) for i in np.argsort(-hits, kind="stable") if hits[i] > 0]
 
     # ---------------------------------------------------------------- placement
     def rotation_matrix(self) -> np.ndarray:

@@ -112,26 +112,121 @@ def _flat(panel, tol_cm: float = 1e-3) -> bool:
     return float(np.linalg.svd(p - p.mean(0), compute_uv=False)[-1]) / np.sqrt(len(p)) < tol_cm
 
 
+SPACING_CM = 0.5  # the outline's sampling for the self-crossing test (as Panel.self_intersects)
+
+
 def panel_geometry_problems(panel, file=None) -> list[Problem]:
     """Zero-length edges, zero area, self-intersection of a structurally sound panel."""
-    out = []
-    for i in range(panel.n_edges):
-        s, e = panel.edge_ends(i)
-        if np.linalg.norm(e - s) < ZERO_LENGTH_CM:
-            out.append(Problem("zero_length_edge", f"edge endpoints coincide ({s[0]:.4g}, {s[1]:.4g})",
-                               file, panel.name, i))
-    if out:
+    return _geometry_problems([panel], file)[0]
+
+
+def pattern_geometry_problems(panels, file=None) -> list[Problem]:
+    """:func:`panel_geometry_problems` of many structurally sound panels, in their order."""
+    return [p for per_panel in _geometry_problems(list(panels), file) for p in per_panel]
+
+
+def _self_crossing(panel, file) -> Problem:
+    """The ``self_intersection`` problem of a panel, naming the edge that meets others most."""
+    crossing = panel.crossing_edges(SPACING_CM)
+    where = ""
+    if crossing:
+        where = f" at edge {crossing[0]}" + (f" (edges {', '.join(map(str, crossing))} cross)"
+                                              if len(crossing) > 1 else " (the edge crosses itself)")
+    return Problem("self_intersection", f"panel boundary crosses itself{where}", file, panel.name,
+                   crossing[0] if crossing else None)
+
+
+def _geometry_problems(panels: list, file=None) -> list[list[Problem]]:
+    """The geometric problems of each panel, all panels at once: their edges go through each curve
+    computation (lengths, area terms, outline points) in one batch per curve kind, and their
+    outlines through one vectorised simple-ring test (``shapely.is_simple``), so a pattern costs a
+    few numpy calls rather than a few per panel. The tests are :meth:`Panel.edge_lengths`,
+    :meth:`Panel.area` and :meth:`Panel.self_intersects` (the outline sampled every
+    :data:`SPACING_CM` cm, straight edges as one segment), computed together."""
+    import shapely
+
+    from . import geometry as G
+
+    out = [[] for _ in panels]
+    if not panels:
         return out
-    lengths = panel.edge_lengths()
-    if not np.all(lengths < MAX_EXTENT_CM) or np.abs(panel.vertices).max() >= MAX_EXTENT_CM:
-        i = int(np.argmax(np.nan_to_num(lengths, nan=np.inf)))
-        return [Problem("out_of_range", f"panel is larger than {MAX_EXTENT_CM:g} cm (edge length "
-                        f"{lengths[i]:.4g} cm): wrong units or a broken curvature", file, panel.name, i)]
-    area = panel.area()
-    if area < ZERO_AREA_CM2 and _flat(panel):
-        out.append(Problem("zero_area", f"panel encloses {area:.3g} cm² (zero area)", file, panel.name))
-    elif area < ZERO_AREA_CM2 or panel.self_intersects():  # lobes of opposite sign cancel: a bow-tie
-        out.append(Problem("self_intersection", "panel boundary crosses itself", file, panel.name))
+    n_e = np.array([p.n_edges for p in panels])
+    off = np.concatenate([[0], np.cumsum(n_e)])
+    owner = np.repeat(np.arange(len(panels)), n_e)
+    edges = [e for p in panels for e in p.edges]
+    kinds = np.array([e.kind for e in edges])
+    S = np.concatenate([p.vertices[[e.start for e in p.edges]] for p in panels])
+    E = np.concatenate([p.vertices[[e.end for e in p.edges]] for p in panels])
+    by_kind = []  # (kind, edge ids, params, starts, ends), built once
+    for kind in G.KINDS:
+        ids = np.flatnonzero(kinds == kind)
+        if len(ids):
+            by_kind.append((kind, ids, np.stack([edges[i].params_array() for i in ids]), S[ids], E[ids]))
+
+    def groups(sel):
+        for kind, ids, prm, s, e in by_kind:
+            m = sel[ids]
+            if m.all():
+                yield kind, ids, prm, s, e
+            elif m.any():
+                yield kind, ids[m], prm[m], s[m], e[m]
+
+    alive = np.ones(len(panels), bool)
+    for g in np.flatnonzero(np.linalg.norm(E - S, axis=1) < ZERO_LENGTH_CM):
+        k = owner[g]
+        s = S[g]
+        out[k].append(Problem("zero_length_edge", f"edge endpoints coincide ({s[0]:.4g}, {s[1]:.4g})",
+                              file, panels[k].name, int(g - off[k])))
+        alive[k] = False
+    lengths = np.zeros(len(edges))
+    for kind, ids, prm, s, e in groups(alive[owner]):
+        lengths[ids] = G.curve_length(kind, prm, s, e)
+    for k in np.flatnonzero(alive):
+        L = lengths[off[k]:off[k + 1]]
+        if not np.all(L < MAX_EXTENT_CM) or np.abs(panels[k].vertices).max() >= MAX_EXTENT_CM:
+            i = int(np.argmax(np.nan_to_num(L, nan=np.inf)))
+            out[k].append(Problem("out_of_range", f"panel is larger than {MAX_EXTENT_CM:g} cm (edge length "
+                                  f"{L[i]:.4g} cm): wrong units or a broken curvature", file, panels[k].name, i))
+            alive[k] = False
+    area = np.zeros(len(panels))
+    for kind, ids, prm, s, e in groups(alive[owner]):  # summed per kind, then over kinds, as Panel.signed_area
+        area = area + np.bincount(owner[ids], weights=G.curve_area_term(kind, prm, s, e), minlength=len(panels))
+    area = np.abs(0.5 * area)
+    ring = alive.copy()
+    for k in np.flatnonzero(alive & (area < ZERO_AREA_CM2)):
+        ring[k] = False
+        if _flat(panels[k]):
+            out[k].append(Problem("zero_area", f"panel encloses {area[k]:.3g} cm² (zero area)", file,
+                                  panels[k].name))
+        else:  # lobes of opposite sign cancel: a bow-tie
+            out[k].append(_self_crossing(panels[k], file))
+    if ring.any():  # the outlines of the rest, as Panel.polygon(SPACING_CM, split_lines=False) samples them
+        sel = ring[owner]
+        per_cm = np.nan_to_num(lengths / SPACING_CM, nan=0.0, posinf=0.0)
+        counts = np.clip(np.ceil(per_cm).astype(np.int64) + 1, 2, G.MAX_POINTS_PER_EDGE)
+        counts[kinds == "line"] = 2
+        counts = np.where(sel, counts - 1, 0)  # each edge's end point is the next one's start
+        idx = np.repeat(np.arange(len(edges)), counts)
+        first = np.repeat(np.cumsum(counts) - counts, counts)
+        frac = (np.arange(len(idx)) - first) / counts[idx]
+        pts = np.empty((len(idx), 2))
+        for kind, ids, prm, s, e in groups(sel):
+            local = np.full(len(edges), -1)
+            local[ids] = np.arange(len(ids))
+            m = local[idx] >= 0
+            pts[m] = G.arclength_points(kind, prm, s, e, local[idx[m]], frac[m])
+        which = np.flatnonzero(ring)
+        n_pts = np.bincount(owner[idx], minlength=len(panels))[which]
+        big = n_pts >= 3  # fewer than 3 points cannot enclose anything: crossing, as Panel.self_intersects
+        keep = np.isin(owner[idx], which[big])
+        rank = np.full(len(panels), -1)
+        rank[which[big]] = np.arange(int(big.sum()))
+        simple = np.ones(len(which), bool)
+        if big.any():
+            simple[big] = shapely.is_simple(shapely.linearrings(pts[keep], indices=rank[owner[idx[keep]]]))
+        simple[~big] = False
+        for k in which[~simple]:
+            out[k].append(_self_crossing(panels[k], file))
     return out
 
 
@@ -160,11 +255,14 @@ def stitch_problems(pattern, file=None) -> list[Problem]:
     return out
 
 
-def validate_pattern(pattern, file=None) -> list[Problem]:
-    """All problems of an in-memory :class:`Pattern` (geometry only for sound panels)."""
+def validate_pattern(pattern, file=None, structure: bool = True) -> list[Problem]:
+    """All problems of an in-memory :class:`Pattern` (geometry only for sound panels).
+    ``structure=False`` leaves out the structural checks, for a pattern the reader has just built
+    (it holds only panels that passed them)."""
     file = None if file is None else str(file)
-    out = []
-    for panel in pattern.panels.values():
-        structural = panel_structure_problems(panel, file)
-        out += structural or panel_geometry_problems(panel, file)
+    panels = list(pattern.panels.values())
+    structural = [panel_structure_problems(p, file) if structure else [] for p in panels]
+    sound = [k for k, s in enumerate(structural) if not s]
+    geometric = dict(zip(sound, _geometry_problems([panels[k] for k in sound], file)))
+    out = [p for k in range(len(panels)) for p in (structural[k] or geometric[k])]
     return out + stitch_problems(pattern, file)
