@@ -79,7 +79,8 @@ def _update_metrics(args, model, info, summary, split) -> None:
     metrics = dict(info.metrics)
     metrics["data_sha256"] = now  # checkpoints trained before fingerprints existed get the rescored data's
     metrics.update(vae_eval.test_metrics(summary))
-    metrics["test_mesher"] = {**vae_eval.MESH_DEFAULTS, **({"resolution": args.resolution} if args.resolution else {})}
+    resolution = {"resolution": args.resolution} if args.resolution else {}
+    metrics["test_mesher"] = {**vae_eval.mesh_settings(model), **resolution}
     metrics["test_command"] = command_line()
     checkpoints.save(args.checkpoint, model, info.config, metrics)
     print(f"updated the test block of {args.checkpoint}/metrics.json")

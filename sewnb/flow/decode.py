@@ -48,14 +48,14 @@ def decode_tokens(x1, vae, stats: TokenStats, layout: TokenLayout, threshold: fl
     Returns one dict per garment: ``pattern`` (a :class:`sewnb.pattern.Pattern`, or None when no
     panel could be built), ``n_slots`` (real slots), ``failed`` (panel errors, text), ``parts``
     (the unpacked tokens), ``straightened`` (curves made straight by :func:`untangle`)."""
-    from ..implicit.evaluate import MESH_DEFAULTS
+    from ..implicit.evaluate import mesh_settings
     from ..implicit.fields import PanelFrame
     from ..implicit.meshing import extract_meshes, mesh_to_panel, untangle
     from ..pattern import Pattern
 
     parts = unpack(x1, stats, layout, threshold)
     z = np.concatenate([p["z"] for p in parts]) if parts else np.zeros((0, layout.z_dim))
-    kw = {**MESH_DEFAULTS, **DECODE_MESH, **(mesh_kw or {})}
+    kw = {**mesh_settings(vae), **DECODE_MESH, **(mesh_kw or {})}
     meshes = []
     if len(z):
         with torch.enable_grad():

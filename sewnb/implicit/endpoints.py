@@ -10,6 +10,13 @@ The endpoints of a panel's edges are the minima of its unsigned distance field `
    optionally centres of one endpoint that DBSCAN split merged again (:func:`merge_by_ridge`);
 4. each centre snapped to the closest point of the mesh's boundary loop, where it becomes its own
    loop vertex and splits the loop into edges (:func:`snap_to_loop`).
+
+Steps 1-3 fit a field whose minima reach (nearly) zero. A decoder whose endpoint channel is a
+heatmap (the grid decoder of :mod:`sewnb.models.vae`) has peaks of different heights instead, so its
+d_p minima stop at different depths; for it the endpoints are the **local minima** of d_p on the
+mesher's grid (non-maximum suppression of the heatmap, as keypoint detectors read theirs) below a
+threshold, refined to sub-cell positions by a parabola through each minimum and its neighbours
+(:func:`grid_minima`).
 """
 from __future__ import annotations
 
@@ -31,6 +38,32 @@ def _descent_step(x, d, g):
     """
     g2 = np.maximum((g ** 2).sum(-1, keepdims=True), 1e-12)
     return x - d[:, None] * g / np.maximum(g2, np.sqrt(g2))
+
+
+def grid_minima(dp: np.ndarray, tol: float, radius: int) -> np.ndarray:
+    """Local minima of a d_p grid ``dp`` (R, R) (row = y, column = x, nodes over [-1, 1]^2) with
+    ``d_p < tol`` that are the smallest value within ``radius`` nodes (a (2 radius + 1)^2 window),
+    refined per axis by the parabola through the minimum and its two neighbours; (K, 2) as (x, y).
+    Ties on a plateau keep one node of each connected run."""
+    from scipy import ndimage
+
+    r = dp.shape[0]
+    low = (dp == ndimage.minimum_filter(dp, size=2 * int(radius) + 1, mode="nearest")) & (dp < tol)
+    lab, n = ndimage.label(low)
+    if n == 0:
+        return np.zeros((0, 2))
+    iy, ix = np.array(ndimage.minimum_position(dp, lab, np.arange(1, n + 1)), int).reshape(-1, 2).T
+    h = 2.0 / (r - 1)
+
+    def offset(m, c, p):  # vertex of the parabola through (-1, m), (0, c), (1, p), within half a cell
+        den = m - 2 * c + p
+        return np.clip(np.where(den > 1e-12, 0.5 * (m - p) / np.maximum(den, 1e-12), 0.0), -0.5, 0.5)
+
+    ym, yp = np.clip(iy - 1, 0, r - 1), np.clip(iy + 1, 0, r - 1)
+    xm, xp = np.clip(ix - 1, 0, r - 1), np.clip(ix + 1, 0, r - 1)
+    dx = offset(dp[iy, xm], dp[iy, ix], dp[iy, xp])
+    dy = offset(dp[ym, ix], dp[iy, ix], dp[yp, ix])
+    return np.column_stack([-1.0 + (ix + dx) * h, -1.0 + (iy + dy) * h])
 
 
 def _cluster_centres(points: np.ndarray, cluster_eps: float, min_samples: int) -> np.ndarray:

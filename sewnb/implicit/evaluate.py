@@ -23,6 +23,17 @@ from ..pattern import metrics as M
 # ``benchmarks/tune_vae_mesher.py --data .cache/garments_600_seed1 --n 64``; the scores of the
 # alternatives (looser convergence, ridge merge) are in benchmarks/RESULTS.md, "Meshing".
 MESH_DEFAULTS = dict(resolution=128, eps=0.05, converge_tol=0.03, cluster_eps=0.04, n_descent=6, ridge_tol=None)
+# the same for the grid decoder with a heatmap endpoint channel: its peaks have different heights, so the
+# endpoints are the local minima of d_p = sigma sqrt(-2 ln h) below converge_tol (h > 0.2 at sigma 0.025),
+# at least minima_radius apart (sewnb.implicit.endpoints.grid_minima); chosen the same way
+GRID_MESH_DEFAULTS = dict(MESH_DEFAULTS, endpoint_mode="minima", converge_tol=0.045, minima_radius=0.05)
+
+
+def mesh_settings(model) -> dict:
+    """The mesher thresholds for ``model``: its design's defaults, then the ``mesh`` section of its
+    checkpoint config (``model.mesh``, set by :func:`load_vae`), if any."""
+    base = GRID_MESH_DEFAULTS if getattr(model.cfg, "decoder", "mlp") == "grid" else MESH_DEFAULTS
+    return {**base, **(getattr(model, "mesh", None) or {})}
 
 # a vertex where the outline turns by less than this (degrees) is "smooth": a collinear split or a
 # tangent-continuous curve, invisible to an encoder of uniform boundary positions (Sec. 3.1). The
@@ -49,16 +60,21 @@ def encode_panels(model, panels, config: dict, seed: int = 0, batch_size: int = 
     ``config``: boundary points per panel, per-edge share, outline densification, d_p column)."""
     from ..models.vae import VAEConfig
     from . import fields
-    from .train import OPTIONAL, encoder_input
+    from .train import OPTIONAL, encoder_grid, encoder_input
 
     s = config["sampling"]
     per_edge = s.get("per_edge", OPTIONAL["sampling"]["per_edge"])
-    trunc = config["loss"]["udf_trunc"] if VAEConfig.from_dict(config["model"]).enc_udf else None
+    m = VAEConfig.from_dict(config["model"])
+    trunc = config["loss"]["udf_trunc"] if m.enc_udf else None
     frames, inputs = [], []
     for i, panel in enumerate(panels):
         frame, poly, ends = fields.panel_outline(panel)
         loop = fields.densify(poly, s.get("max_segment", 0.01))
-        inputs.append(encoder_input(loop, ends, s["n_boundary"], np.random.default_rng([seed, 0, i]), per_edge, trunc))
+        if m.encoder == "grid":
+            inputs.append(encoder_grid(loop, ends, m.enc_grid, config["loss"]["udf_trunc"]))
+        else:
+            inputs.append(encoder_input(loop, ends, s["n_boundary"], np.random.default_rng([seed, 0, i]), per_edge,
+                                        trunc))
         frames.append(frame.as_array())
     z = []
     model.eval()
@@ -74,7 +90,7 @@ def decode_meshes(model, z: torch.Tensor, mesh_kw: dict | None = None):
     """Meshes of latents ``z`` (B, D) and the wall time in seconds (fields + meshing + endpoints)."""
     from .meshing import extract_meshes
 
-    kw = {**MESH_DEFAULTS, **(mesh_kw or {})}
+    kw = {**mesh_settings(model), **(mesh_kw or {})}
     t0 = time.perf_counter()
     meshes = extract_meshes(model.field_fn(z), len(z), **kw)
     return meshes, time.perf_counter() - t0
@@ -248,7 +264,9 @@ def load_vae(name: str = "vae_tutorial", root=None):
     from ..learn import checkpoints
     from ..models.vae import build_vae
 
-    return checkpoints.load(name, build_vae, root=root)
+    model, info = checkpoints.load(name, build_vae, root=root)
+    model.mesh = dict(info.config.get("mesh") or {})
+    return model, info
 
 
 def panel_dataset(items, config: dict, seed: int = 0):

@@ -203,6 +203,28 @@ def udf(points, endpoints, truncate: float | None = None) -> np.ndarray:
     return d if truncate is None else np.minimum(d, truncate)
 
 
+def lattice_points(n: int) -> np.ndarray:
+    """The n x n nodes over [-1, 1]^2 (both ends included), (n*n, 2) as (x, y), row-major by y:
+    node ``(i, j)`` is ``(x_j, y_i)``, the layout ``torch.nn.functional.grid_sample`` reads with
+    ``align_corners=True``."""
+    t = np.linspace(-1.0, 1.0, int(n))
+    yy, xx = np.meshgrid(t, t, indexing="ij")
+    return np.column_stack([xx.ravel(), yy.ravel()])
+
+
+def field_grid(outline, endpoints, n: int, truncate: float | None = None) -> np.ndarray:
+    """Exact (d_c, d_p) of one panel at the :func:`lattice_points` nodes, (2, n, n) float32.
+
+    ``outline`` is the panel's :class:`Outline` (normalised units), ``endpoints`` (K, 2) its
+    corners; ``truncate`` clips d_p. The grid decoder's training target and the grid encoder's input
+    (:mod:`sewnb.models.vae`); a k-d tree query and a point-in-polygon test per node, ~3 ms at 64^2.
+    """
+    pts = lattice_points(n)
+    dc = outline.sdf(pts)
+    dp = udf(pts, endpoints, truncate)
+    return np.stack([dc, dp]).reshape(2, int(n), int(n)).astype(np.float32)
+
+
 # ----------------------------------------------------------------------------- sampling
 @dataclass
 class QueryMix:

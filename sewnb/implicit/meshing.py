@@ -25,7 +25,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from .endpoints import _cluster_centres, _descent_step, merge_by_ridge, snap_to_loop
+from ..core.errors import ConfigError
+from .endpoints import _cluster_centres, _descent_step, grid_minima, merge_by_ridge, snap_to_loop
 from .field_eval import _eval, _eval_with_grad
 
 DEFAULT_RESOLUTION = 128
@@ -277,7 +278,8 @@ def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTI
                    n_project: int = 2, n_descent: int = 3, cluster_eps: float | None = None,
                    min_samples: int = 1, converge_tol: float | None = None, dtype=None,
                    coarse: int = 4, ridge_tol: float | None = None, ridge_radius: float = 0.15,
-                   candidate_stride: int = 1) -> list[PanelMesh]:
+                   candidate_stride: int = 1, endpoint_mode: str = "descent",
+                   minima_radius: float = 0.05) -> list[PanelMesh]:
     """Mesh ``batch_size`` panels of a batched field (§3.1 Inference); one forward pass per iteration.
 
     ``eps``: keep grid points with ``d_p < eps`` as endpoint candidates (must exceed half a
@@ -289,6 +291,10 @@ def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTI
     ``candidate_stride``: endpoint candidates only on every n-th grid line (descending fewer
     points into one basin of d_p). Gradients are taken only at the projected vertices and the
     endpoint candidates.
+
+    ``endpoint_mode="minima"`` (for a heatmap endpoint channel): the endpoints are the local
+    minima of the grid's d_p below ``converge_tol`` at least ``minima_radius`` apart
+    (:func:`sewnb.implicit.endpoints.grid_minima`), with no descent and no clustering.
     """
     import torch
 
@@ -296,10 +302,17 @@ def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTI
     h = 2.0 / (resolution - 1)
     cluster_eps = h / 4 if cluster_eps is None else cluster_eps
     converge_tol = eps / 4 if converge_tol is None else converge_tol
+    if endpoint_mode not in ("descent", "minima"):
+        raise ConfigError(f"endpoint_mode must be 'descent' or 'minima', got {endpoint_mode!r}")
+    minima = endpoint_mode == "minima"
     vals = grid_values(field_fn, int(batch_size), resolution, dtype, eps, coarse)
-    state = _start_state(vals, resolution, eps, candidate_stride)
-    _project_and_descend(field_fn, state, n_project, n_descent, dtype)
-    for s in state:
+    state = _start_state(vals, resolution, -1.0 if minima else eps, candidate_stride)
+    _project_and_descend(field_fn, state, n_project, 0 if minima else n_descent, dtype)
+    for b, s in enumerate(state):
+        if minima:
+            dp = vals[b, :, 1].reshape(resolution, resolution)
+            s["converged"] = s["centres"] = grid_minima(dp, converge_tol, max(1, round(minima_radius / h)))
+            continue
         ok = s["dp"] < converge_tol
         s["converged"] = s["pts"][ok]
         s["centres"] = _cluster_centres(s["converged"], cluster_eps, min_samples)

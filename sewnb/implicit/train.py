@@ -28,7 +28,7 @@ import numpy as np
 import torch
 
 from ..core.errors import ConfigError
-from ..models.vae import PanelVAE, VAEConfig, build_vae, kl_divergence
+from ..models.vae import PanelVAE, VAEConfig, build_vae, kl_divergence, read_grid
 from . import fields
 from .fields import Outline
 
@@ -51,7 +51,8 @@ _TUTORIAL = {
 # keys a preset may leave out (the shipped checkpoint's config predates them), per section, with the
 # value used then; compare_vae_configs.py may override them. loss.freq_anneal: the fraction of the
 # steps over which the decoder's Fourier octaves open one by one (coarse to fine; 0: all from the start)
-OPTIONAL = {"sampling": {"per_edge": 0.0}, "loss": {"freq_anneal": 0.0},
+OPTIONAL = {"sampling": {"per_edge": 0.0},
+            "loss": {"freq_anneal": 0.0, "near_weight": 4.0, "near_width": 0.05, "endpoint_weight": 1.0},
             "model": {k: VAEConfig.__dataclass_fields__[k].default for k in VAEConfig.OMIT_WHEN_DEFAULT}}
 _PAPER = {  # the paper gives no sizes; these follow DeepSDF/ISP-scale decoders and a full PT encoder
     "model": VAEConfig(z_dim=64, enc_channels=(64, 128, 256, 512), enc_k=16, enc_stride=4, enc_blocks=2,
@@ -62,7 +63,21 @@ _PAPER = {  # the paper gives no sizes; these follow DeepSDF/ISP-scale decoders 
     "sampling": dict(n_boundary=2048, n_query=8192, uniform=0.2, near_boundary=0.55, near_endpoint=0.25,
                      sigma_boundary=[0.005, 0.05], sigma_endpoint=0.02, max_segment=0.005),
 }
-PRESETS = {"tutorial": _TUTORIAL, "paper": _PAPER}
+# The grid decoder (models/vae.py): z -> the whole field on a 64^2 lattice in one conv pass, read
+# bicubically; a heatmap endpoint channel trained by a focal loss; a conv encoder over the exact field
+# grid. One step (32 panels) costs about what an MLP step does, but every node is supervised.
+_GRID = {
+    "model": VAEConfig(z_dim=32, decoder="grid", encoder="grid", grid=64, grid_channels=(256, 128, 64, 32, 16),
+                       endpoint="heatmap", heat_sigma=0.025, enc_grid=64,
+                       enc_grid_channels=(16, 32, 64, 128)).to_dict(),
+    "train": dict(steps=2000, batch_size=32, lr=2e-3, weight_decay=0.0, lr_schedule="cosine", warmup=50,
+                  grad_clip=1.0, val_every=250, ckpt_every=250, log_every=25, seed=0),
+    "loss": dict(lambda_grad=0.0, lambda_kl=1e-5, udf_trunc=0.3, n_eik=0, near_weight=4.0, near_width=0.05,
+                 endpoint_weight=1.0),
+    "sampling": dict(n_boundary=256, n_query=1024, uniform=0.2, near_boundary=0.55, near_endpoint=0.25,
+                     sigma_boundary=[0.01, 0.08], sigma_endpoint=0.03, max_segment=0.01, pool=8),
+}
+PRESETS = {"tutorial": _TUTORIAL, "paper": _PAPER, "grid": _GRID}
 
 # The shipped ``vae_tutorial`` checkpoint is a longer run of the tutorial preset, sized to about an hour
 # on 2 CPU cores: ``python -m sewnb generate --n 600 --seed 1 --out DIR`` then
@@ -100,6 +115,41 @@ def encoder_input(loop, ends, n: int, rng, per_edge: float = 0.0, udf_trunc: flo
     return pts
 
 
+def field_grids(outlines, endpoints, n: int, truncate: float | None, progress: bool = False) -> np.ndarray:
+    """Exact (d_c, d_p) grids (P, 2, n, n) of every panel (:func:`sewnb.implicit.fields.field_grid`),
+    cached on disk under ``SEWNB_CACHE/vae_grids/`` by a hash of the outlines, endpoints, n and truncation
+    (the grid models' targets cost ~50 ms per panel at 64^2, so a training run computes them once)."""
+    from tqdm.auto import tqdm
+
+    from ..core.config import cache_dir
+    from ..core.fileio import atomic_open
+
+    h = hashlib.sha256(f"{n} {truncate}".encode())
+    for o, e in zip(outlines, endpoints):
+        h.update(np.ascontiguousarray(o.loop, np.float64).tobytes())
+        h.update(np.ascontiguousarray(e, np.float64).tobytes())
+    path = cache_dir() / "vae_grids" / f"{h.hexdigest()[:24]}.npy"
+    if path.is_file():
+        try:
+            out = np.load(path)
+            if out.shape == (len(outlines), 2, n, n):
+                return out
+        except (OSError, ValueError):
+            pass  # a broken cache file is recomputed and replaced
+    bar = tqdm(list(zip(outlines, endpoints)), desc=f"field grids {n}^2", disable=not progress, leave=False)
+    out = np.stack([fields.field_grid(o, e, n, truncate) for o, e in bar]) if len(outlines) else \
+        np.zeros((0, 2, n, n), np.float32)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_open(path, "wb") as f:
+        np.save(f, out)
+    return out
+
+
+def encoder_grid(loop, ends, n: int, truncate: float | None) -> np.ndarray:
+    """The grid encoder's input for one panel: its exact (d_c, truncated d_p) on the n^2 lattice."""
+    return fields.field_grid(Outline(loop, max_segment=None), ends, n, truncate)
+
+
 # ----------------------------------------------------------------------------- dataset
 class PanelFieldDataset(torch.utils.data.Dataset):
     """Panels -> fresh (boundary, query, d_c, d_p) samples each epoch (normalized per panel).
@@ -110,7 +160,10 @@ class PanelFieldDataset(torch.utils.data.Dataset):
     plus ``index``.
 
     ``encoder_udf`` (the model's ``enc_udf``): ``boundary`` is (Nb, 3), each point with its
-    truncated d_p.
+    truncated d_p. ``encoder_grid`` (n, for ``encoder="grid"``): ``boundary`` is instead the encoder's
+    input grid (2, n, n) of exact (d_c, truncated d_p). ``target_grid`` (n, for ``decoder="grid"``):
+    each item also has ``grid`` (2, n, n), the exact (d_c, truncated d_p) at the lattice nodes.
+    Grids are computed once per run (:func:`field_grids`, cached on disk).
 
     ``sampling["pool"]`` (optional, P > 0): epoch ``e`` reuses the samples of epoch ``e mod P``,
     kept in memory after their first use. The exact SDF of the queries (k-d tree + sign test)
@@ -120,7 +173,8 @@ class PanelFieldDataset(torch.utils.data.Dataset):
     """
 
     def __init__(self, items, sampling: dict, udf_trunc: float | None = None, seed: int = 0,
-                 fixed: bool = False, progress: bool = False, encoder_udf: bool = False):
+                 fixed: bool = False, progress: bool = False, encoder_udf: bool = False,
+                 encoder_grid: int | None = None, target_grid: int | None = None):
         from tqdm.auto import tqdm
 
         self.sampling, self.udf_trunc, self.seed, self.fixed = dict(sampling), udf_trunc, seed, fixed
@@ -138,18 +192,32 @@ class PanelFieldDataset(torch.utils.data.Dataset):
             self.outlines.append(Outline(poly, sampling.get("max_segment", 0.01)))
             self.endpoints.append(np.asarray(ends, float))
             self.panels.append(panel)
+        self.encoder_grid, self.target_grid = encoder_grid, target_grid
+        self.enc_grids = None if encoder_grid is None else \
+            field_grids(self.outlines, self.endpoints, int(encoder_grid), udf_trunc, progress)
+        if target_grid is None:
+            self.target_grids = None
+        elif target_grid == encoder_grid:
+            self.target_grids = self.enc_grids
+        else:
+            self.target_grids = field_grids(self.outlines, self.endpoints, int(target_grid), udf_trunc, progress)
 
     @classmethod
     def from_config(cls, items, config: dict, seed: int = 0, fixed: bool = False, progress: bool = False):
         """The dataset a training config (preset dict) describes: its sampling, truncation, encoder input."""
+        m = VAEConfig.from_dict(config["model"])
         return cls(items, config["sampling"], config["loss"]["udf_trunc"], seed=seed, fixed=fixed, progress=progress,
-                   encoder_udf=VAEConfig.from_dict(config["model"]).enc_udf)
+                   encoder_udf=m.enc_udf, encoder_grid=m.enc_grid if m.encoder == "grid" else None,
+                   target_grid=m.grid if m.decoder == "grid" else None)
 
     def __len__(self) -> int:
         return len(self.outlines)
 
     def encoder_points(self, i: int, n: int, rng) -> np.ndarray:
-        """The encoder's input for panel ``i`` (:func:`encoder_input`)."""
+        """The encoder's input for panel ``i``: its field grid (``encoder_grid``), else boundary points
+        (:func:`encoder_input`)."""
+        if self.enc_grids is not None:
+            return self.enc_grids[i]
         return encoder_input(self.outlines[i].loop, self.endpoints[i], n, rng, self.per_edge,
                              self.udf_trunc if self.encoder_udf else None)
 
@@ -172,8 +240,11 @@ class PanelFieldDataset(torch.utils.data.Dataset):
         # float32 (what the model sees) from the start, so the targets are exact for the stored queries
         q = fields.sample_queries(o.loop, ends, s["n_query"], self.mix, rng).astype(np.float32)
         qd = q.astype(np.float64)
-        return dict(boundary=boundary.astype(np.float32), query=q, sdf=o.sdf(qd).astype(np.float32),
-                    udf=fields.udf(qd, ends, self.udf_trunc).astype(np.float32))
+        out = dict(boundary=boundary.astype(np.float32), query=q, sdf=o.sdf(qd).astype(np.float32),
+                   udf=fields.udf(qd, ends, self.udf_trunc).astype(np.float32))
+        if self.target_grids is not None:
+            out["grid"] = self.target_grids[i]
+        return out
 
     def __getitem__(self, i: int) -> dict:
         out = {k: torch.as_tensor(v, dtype=torch.float32) for k, v in self.samples(int(i)).items()}
@@ -196,8 +267,54 @@ def _eikonal(y: torch.Tensor, x: torch.Tensor, mask: torch.Tensor | None = None)
     return (r * mask).sum() / mask.sum().clamp_min(1.0)
 
 
+def quality_focal(logit: torch.Tensor, target: torch.Tensor, beta: float = 2.0) -> torch.Tensor:
+    """Quality focal loss (Li et al. 2020, GFL) summed: ``BCE(logit, y) |y - sigmoid(logit)|^beta``.
+
+    The focal factor of keypoint detectors (CenterNet) for continuous targets: the many easy
+    pixels far from any endpoint (y ~ 0, predicted ~ 0) weigh nearly nothing, so the loss is spent
+    on the peaks and their flanks."""
+    p = torch.sigmoid(logit)
+    bce = torch.nn.functional.binary_cross_entropy_with_logits(logit, target, reduction="none")
+    return (bce * (target - p).abs().pow(beta)).sum()
+
+
+def grid_vae_loss(model, batch: dict, loss_cfg: dict):
+    """Loss of a grid-decoder VAE. Returns (loss, logs).
+
+    * d_c: L1 at the lattice nodes against the exact grid, weighted ``1 + near_weight`` within
+      ``near_width`` of the outline, plus L1 at the sampled queries read bicubically (so the
+      interpolated field is right between nodes, too);
+    * endpoints, ``endpoint="udf"``: L1 on the truncated d_p at the nodes and the queries (Eq. 4);
+      ``endpoint="heatmap"``: :func:`quality_focal` on ``h = exp(-d_p^2 / 2 sigma^2)`` at the nodes
+      and the queries, each normalised by its sum of targets (about the number of endpoints);
+    * ``lambda_kl`` KL. No eikonal term: the targets are exact at every node.
+    """
+    dec = model.decoder
+    mu, logvar = model.encode(batch["boundary"])
+    z = model.reparameterize(mu, logvar) if model.training else mu
+    raw = dec.modulation(z)                                     # (B, 2, G, G)
+    at_q = read_grid(raw, batch["query"])                       # (B, N, 2) raw channels
+    g_dc, g_dp = batch["grid"][:, 0], batch["grid"][:, 1]
+    w = 1.0 + loss_cfg.get("near_weight", 4.0) * (g_dc.abs() < loss_cfg.get("near_width", 0.05)).float()
+    l_sdf = (w * (raw[:, 0] - g_dc).abs()).sum() / w.sum() + (at_q[..., 0] - batch["sdf"]).abs().mean()
+    if dec.heatmap:
+        s2 = 2.0 * dec.sigma ** 2
+        hg, hq = torch.exp(-g_dp ** 2 / s2), torch.exp(-batch["udf"] ** 2 / s2)
+        l_end = (quality_focal(raw[:, 1], hg) / hg.sum().clamp_min(1.0)
+                 + quality_focal(at_q[..., 1], hq) / hq.sum().clamp_min(1.0))
+    else:
+        trunc = loss_cfg["udf_trunc"]
+        l_end = (raw[:, 1] - g_dp.clamp_max(trunc)).abs().mean() + (at_q[..., 1] - batch["udf"]).abs().mean()
+    kl = kl_divergence(mu, logvar)
+    loss = l_sdf + loss_cfg.get("endpoint_weight", 1.0) * l_end + loss_cfg["lambda_kl"] * kl
+    return loss, {"sdf_l1": float(l_sdf.detach()), "endpoint": float(l_end.detach()), "kl": float(kl.detach())}
+
+
 def vae_loss(model, batch: dict, loss_cfg: dict):
-    """Eq. 3-4: L1 on d_c and (truncated) d_p, eikonal terms on both, KL. Returns (loss, logs)."""
+    """Eq. 3-4: L1 on d_c and (truncated) d_p, eikonal terms on both, KL. Returns (loss, logs).
+    A grid-decoder model is trained by :func:`grid_vae_loss`."""
+    if model.cfg.decoder == "grid":
+        return grid_vae_loss(model, batch, loss_cfg)
     n_eik = int(loss_cfg.get("n_eik", 0))
     use_eik = loss_cfg["lambda_grad"] > 0 and n_eik > 0 and torch.is_grad_enabled()
     xe = batch["query"][:, :n_eik].detach().requires_grad_(True) if use_eik else None

@@ -23,6 +23,25 @@ every endpoint is. The encoder only ever encodes true panels (training data, com
 so the extra input is always available. It is off because it does not raise the edge-count
 accuracy: the decoder, not the encoder, limits the endpoints (``benchmarks/RESULTS.md``, "Panel VAE").
 
+**Two decoder families** behind one interface (``decoder.modulation(z)`` computes the per-panel part
+once, ``decoder(x, mod=...)`` reads the field at queries ``x``; :meth:`PanelVAE.field_fn` wraps both
+for the mesher, differentiable in x and z):
+
+* ``decoder="mlp"`` (the paper's): the FiLM MLP above, one network pass per query.
+* ``decoder="grid"`` (sewnb's choice for a CPU): an upsampling conv stack with coordinate channels
+  turns z into the whole field on a ``grid`` x ``grid`` lattice over [-1, 1]^2 in one pass
+  (:class:`GridDecoder`); a query reads it by bicubic interpolation. At 64^2, the *exact* fields read
+  this way lose little (IoU 0.994 on real panels), and the network spends its capacity on one
+  image per panel instead of thousands of queries. Its endpoint channel is either d_p itself
+  (``endpoint="udf"``) or a heatmap ``h = exp(-d_p^2 / 2 sigma^2)`` as a logit (``endpoint="heatmap"``,
+  trained by a focal loss as keypoint detectors train theirs), from which d_p is recovered exactly
+  where it matters, ``d_p = sigma sqrt(-2 ln h) = sigma sqrt(2 softplus(-logit))``: a heatmap loss
+  rewards sharp, countable peaks, an L1 on d_p rounds its minima.
+
+**Two encoders**: the point transformer over boundary points (``encoder="points"``, the paper's), or
+a small strided conv net over the panel's exact field grid (d_c, truncated d_p) at ``enc_grid``^2
+(``encoder="grid"``); the encoder only ever sees true panels, so the exact grid is always available.
+
 The model is built from a plain dict (``VAEConfig.to_dict()``) so :mod:`sewnb.learn.checkpoints`
 can rebuild it from ``config.json``.
 """
@@ -54,8 +73,19 @@ class VAEConfig:
     # the encoder also sees d_p (truncated) at each boundary point: (x, y, d_p) instead of (x, y).
     # Not in the paper (positions only), see the module docstring; written to config.json only when on
     enc_udf: bool = False
+    decoder: str = "mlp"          # "mlp" (FiLMDecoder, the paper's) or "grid" (GridDecoder)
+    encoder: str = "points"       # "points" (point transformer, the paper's) or "grid" (ConvEncoder)
+    grid: int = 64                # GridDecoder: the output lattice (grid x grid nodes over [-1, 1]^2)
+    grid_channels: tuple = (256, 128, 64, 32, 16)  # GridDecoder: channels from 4^2 (first) up to grid^2 (last)
+    endpoint: str = "udf"         # GridDecoder's second channel: "udf" (d_p) or "heatmap" (logit of h)
+    heat_sigma: float = 0.025     # sigma of the heatmap h = exp(-d_p^2 / 2 sigma^2), normalised units
+    enc_grid: int = 64            # ConvEncoder: the input lattice of exact (d_c, d_p)
+    enc_grid_channels: tuple = (32, 64, 128, 256)  # ConvEncoder: one stride-2 stage each
 
-    OMIT_WHEN_DEFAULT = ("enc_udf",)  # keys added after the shipped checkpoint: its config.json lacks them
+    # keys added after the shipped MLP checkpoint: its config.json lacks them, so they are written only
+    # when they differ from the default
+    OMIT_WHEN_DEFAULT = ("enc_udf", "decoder", "encoder", "grid", "grid_channels", "endpoint", "heat_sigma",
+                         "enc_grid", "enc_grid_channels")
 
     @classmethod
     def from_dict(cls, d: dict | None) -> VAEConfig:
@@ -64,18 +94,30 @@ class VAEConfig:
         unknown = sorted(set(d) - names)
         if unknown:
             raise ConfigError(f"unknown VAE config keys {unknown}")
-        if "enc_channels" in d:
-            d["enc_channels"] = tuple(d["enc_channels"])
+        for k in ("enc_channels", "grid_channels", "enc_grid_channels"):
+            if k in d:
+                d[k] = tuple(d[k])
         cfg = cls(**d)
-        if cfg.act not in ("softplus", "silu"):
-            raise ConfigError(f"VAE act must be 'softplus' or 'silu', got {cfg.act!r}")
+        for key, allowed in (("act", ("softplus", "silu")), ("decoder", ("mlp", "grid")),
+                             ("encoder", ("points", "grid")), ("endpoint", ("udf", "heatmap"))):
+            if getattr(cfg, key) not in allowed:
+                raise ConfigError(f"VAE {key} must be one of {allowed}, got {getattr(cfg, key)!r}")
+        if cfg.decoder == "grid" and cfg.grid % 2 ** (len(cfg.grid_channels) - 1):
+            raise ConfigError(f"VAE grid {cfg.grid} must be a multiple of 2^{len(cfg.grid_channels) - 1} "
+                              f"(one doubling per grid_channels stage after the first)")
+        if cfg.encoder == "grid" and cfg.enc_grid % 2 ** len(cfg.enc_grid_channels):
+            raise ConfigError(f"VAE enc_grid {cfg.enc_grid} must be a multiple of 2^{len(cfg.enc_grid_channels)}")
+        if cfg.endpoint == "heatmap" and cfg.decoder != "grid":
+            raise ConfigError("VAE endpoint='heatmap' needs decoder='grid'")
         return cfg
 
     def to_dict(self) -> dict:
         d = asdict(self)
-        d["enc_channels"] = list(self.enc_channels)
+        for k in ("enc_channels", "grid_channels", "enc_grid_channels"):
+            d[k] = list(getattr(self, k))
         for name in self.OMIT_WHEN_DEFAULT:
-            if d[name] == type(self).__dataclass_fields__[name].default:
+            default = type(self).__dataclass_fields__[name].default
+            if d[name] == (list(default) if isinstance(default, tuple) else default):
                 del d[name]
         return d
 
@@ -174,29 +216,146 @@ class FiLMDecoder(nn.Module):
         return torch.cat([torch.cat(v, dim=1) for v in by_row.values()])
 
 
+def lattice(n: int, dtype=torch.float32) -> torch.Tensor:
+    """The ``n`` node coordinates of a grid over [-1, 1] (both ends included, as
+    ``grid_sample(align_corners=True)`` reads them)."""
+    return torch.linspace(-1.0, 1.0, n, dtype=dtype)
+
+
+def coord_channels(batch: int, n: int, dtype=torch.float32) -> torch.Tensor:
+    """(batch, 2, n, n): the x (columns) and y (rows) coordinate of every node (CoordConv)."""
+    t = lattice(n, dtype)
+    yy, xx = torch.meshgrid(t, t, indexing="ij")
+    return torch.stack([xx, yy]).expand(batch, 2, n, n)
+
+
+def read_grid(grids: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+    """Bicubic read of grids (B, C, G, G) (row = y, column = x) at x (B, N, 2) -> (B, N, C).
+    Differentiable in the grid values and in x (first order: the mesher's projections and descents)."""
+    out = torch.nn.functional.grid_sample(grids, x.unsqueeze(1).to(grids.dtype), mode="bicubic",
+                                          padding_mode="border", align_corners=True)
+    return out[:, :, 0].transpose(1, 2)
+
+
+class _UpBlock(nn.Module):
+    """x2 upsampling, then two 3x3 convs (coordinate channels in front), each GroupNorm + FiLM by z + SiLU."""
+
+    def __init__(self, c_in: int, c_out: int, z_dim: int):
+        super().__init__()
+        self.conv1 = nn.Conv2d(c_in + 2, c_out, 3, padding=1)
+        self.conv2 = nn.Conv2d(c_out, c_out, 3, padding=1)
+        self.norm1, self.norm2 = nn.GroupNorm(min(8, c_out), c_out), nn.GroupNorm(min(8, c_out), c_out)
+        self.film = nn.Linear(z_dim, 4 * c_out)
+        nn.init.zeros_(self.film.weight)
+        nn.init.zeros_(self.film.bias)
+
+    def forward(self, h: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        h = nn.functional.interpolate(h, scale_factor=2, mode="bilinear", align_corners=False)
+        g1, b1, g2, b2 = self.film(z)[:, :, None, None].chunk(4, dim=1)
+        h = torch.cat([h, coord_channels(len(h), h.shape[-1], h.dtype)], 1)
+        h = nn.functional.silu(self.norm1(self.conv1(h)) * (1 + g1) + b1)
+        return nn.functional.silu(self.norm2(self.conv2(h)) * (1 + g2) + b2)
+
+
+class GridDecoder(nn.Module):
+    """``z -> (B, 2, G, G)`` field values at the lattice nodes; queries read them bicubically.
+
+    ``z`` is mapped to a 4x4 feature map (``grid_channels[0]`` channels), doubled in size by
+    :class:`_UpBlock` stages (z also modulates every stage by FiLM) to ``grid`` x ``grid``, and a 3x3
+    head gives channel 0 = d_c and channel 1 = d_p (``endpoint="udf"``) or the heatmap logit
+    (``endpoint="heatmap"``). ``modulation(z)`` returns those raw grids (computed once per panel),
+    ``forward(x, mod=grids)`` the fields (d_c, d_p) at queries, like :class:`FiLMDecoder`.
+    """
+
+    def __init__(self, cfg: VAEConfig):
+        super().__init__()
+        ch = tuple(cfg.grid_channels)
+        self.base, self.c0 = cfg.grid // 2 ** (len(ch) - 1), ch[0]
+        self.stem = nn.Linear(cfg.z_dim, ch[0] * self.base ** 2)
+        self.blocks = nn.ModuleList([_UpBlock(a, b, cfg.z_dim) for a, b in zip(ch[:-1], ch[1:])])
+        self.head = nn.Conv2d(ch[-1] + 2, 2, 3, padding=1)
+        self.heatmap, self.sigma = cfg.endpoint == "heatmap", float(cfg.heat_sigma)
+        if self.heatmap:  # start with h ~ 0.02 everywhere (keypoint heads start low, as in CenterNet)
+            with torch.no_grad():
+                self.head.bias[1] = -4.0
+        self.freq_alpha = None  # the MLP's coarse-to-fine knob; unused here (training sets it on any decoder)
+
+    def modulation(self, z: torch.Tensor) -> torch.Tensor:
+        """The raw output grids (B, 2, G, G): [d_c, d_p or heatmap logit] at the lattice nodes."""
+        h = self.stem(z).view(len(z), self.c0, self.base, self.base)
+        for block in self.blocks:
+            h = block(h, z)
+        return self.head(torch.cat([h, coord_channels(len(h), h.shape[-1], h.dtype)], 1))
+
+    def fields(self, raw: torch.Tensor) -> torch.Tensor:
+        """Raw channels (..., 2) -> (d_c, d_p) (..., 2); the heatmap logit becomes
+        ``d_p = sigma sqrt(2 softplus(-logit))``, i.e. ``sigma sqrt(-2 ln h)``."""
+        if not self.heatmap:
+            return raw
+        dp = self.sigma * torch.sqrt(2.0 * nn.functional.softplus(-raw[..., 1]) + 1e-12)
+        return torch.stack([raw[..., 0], dp], -1)
+
+    def forward(self, x: torch.Tensor, z: torch.Tensor | None = None, mod: torch.Tensor | None = None) -> torch.Tensor:
+        """x (B, N, 2), z (B, D) or the grids ``mod`` -> (B, N, 2) = [d_c, d_p]."""
+        grids = self.modulation(z) if mod is None else mod
+        return self.fields(read_grid(grids, x))
+
+
+class ConvEncoder(nn.Module):
+    """Exact (d_c, d_p) on the enc_grid^2 lattice (B, 2, G, G) -> (B, 2 z_dim): stride-2 conv stages
+    (coordinate channels at the input), then a linear head on the flattened map."""
+
+    def __init__(self, cfg: VAEConfig):
+        super().__init__()
+        layers, c_in = [], 4
+        for c in cfg.enc_grid_channels:
+            layers += [nn.Conv2d(c_in, c, 3, stride=2, padding=1), nn.GroupNorm(min(8, c), c), nn.SiLU(),
+                       nn.Conv2d(c, c, 3, padding=1), nn.GroupNorm(min(8, c), c), nn.SiLU()]
+            c_in = c
+        self.net = nn.Sequential(*layers)
+        side = cfg.enc_grid // 2 ** len(cfg.enc_grid_channels)
+        self.head = nn.Linear(c_in * side * side, 2 * cfg.z_dim)
+
+    def forward(self, grid: torch.Tensor) -> torch.Tensor:
+        h = torch.cat([grid, coord_channels(len(grid), grid.shape[-1], grid.dtype)], 1)
+        return self.head(self.net(h).flatten(1))
+
+
 class PanelVAE(nn.Module):
-    """Boundary points (B, Nb, 2) -> mu, logvar (B, z_dim); decoder f(x, z) -> (B, N, 2)."""
+    """Encoder input -> mu, logvar (B, z_dim); decoder f(x, z) -> (B, N, 2).
+
+    The encoder input is boundary points (B, Nb, 2 or 3) for ``encoder="points"``, the exact field
+    grid (B, 2, G, G) for ``encoder="grid"`` (:func:`sewnb.implicit.train.encoder_input` makes either).
+    """
 
     def __init__(self, cfg: VAEConfig | dict | None = None):
         super().__init__()
         self.cfg = cfg if isinstance(cfg, VAEConfig) else VAEConfig.from_dict(cfg)
         c = self.cfg
-        self.encoder = PointTransformerEncoder(2 * c.z_dim, channels=tuple(c.enc_channels), k=c.enc_k,
-                                               stride=c.enc_stride, blocks_per_stage=c.enc_blocks, dim=2,
-                                               in_features=int(c.enc_udf))
-        self.decoder = FiLMDecoder(c)
+        if c.encoder == "grid":
+            self.encoder = ConvEncoder(c)
+        else:
+            self.encoder = PointTransformerEncoder(2 * c.z_dim, channels=tuple(c.enc_channels), k=c.enc_k,
+                                                   stride=c.enc_stride, blocks_per_stage=c.enc_blocks, dim=2,
+                                                   in_features=int(c.enc_udf))
+        self.decoder = GridDecoder(c) if c.decoder == "grid" else FiLMDecoder(c)
 
     @property
     def z_dim(self) -> int:
         return self.cfg.z_dim
 
-    def encode(self, boundary: torch.Tensor):
-        """``boundary`` (B, Nb, 2), or (B, Nb, 3) with d_p as the third column (``enc_udf``)."""
-        want = 2 + int(self.cfg.enc_udf)
-        if boundary.shape[-1] != want:
-            raise ConfigError(f"the VAE encoder takes {want} numbers per boundary point (enc_udf="
-                              f"{self.cfg.enc_udf}), got {boundary.shape[-1]}")
-        h = self.encoder(boundary)
+    def encode(self, inputs: torch.Tensor):
+        """``inputs``: boundary points (B, Nb, 2), or (B, Nb, 3) with d_p as the third column
+        (``enc_udf``); the field grid (B, 2, enc_grid, enc_grid) for ``encoder="grid"``."""
+        c = self.cfg
+        if c.encoder == "grid":
+            if tuple(inputs.shape[1:]) != (2, c.enc_grid, c.enc_grid):
+                raise ConfigError(f"the VAE's grid encoder takes (B, 2, {c.enc_grid}, {c.enc_grid}) field grids, "
+                                  f"got {tuple(inputs.shape)}")
+        elif inputs.shape[-1] != 2 + int(c.enc_udf):
+            raise ConfigError(f"the VAE encoder takes {2 + int(c.enc_udf)} numbers per boundary point (enc_udf="
+                              f"{c.enc_udf}), got {inputs.shape[-1]}")
+        h = self.encoder(inputs)
         mu, logvar = h.chunk(2, dim=-1)
         return mu, (logvar + self.cfg.logvar_offset).clamp(-14.0, 6.0)
 
@@ -205,7 +364,8 @@ class PanelVAE(nn.Module):
         return mu + torch.randn_like(mu) * torch.exp(0.5 * logvar)
 
     def decode(self, x: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
-        return self.decoder(x, z)
+        """(d_c, d_p) (B, N, 2) at queries x (B, N, 2) of latents z (B, D); differentiable in both."""
+        return self.decoder(x, mod=self.decoder.modulation(z))
 
     def forward(self, boundary, x, x_grad=None, sample: bool = True):
         """Encode, sample z (training) or take mu, decode ``x``. ``x_grad`` (B, M, 2), if given,
@@ -222,11 +382,23 @@ class PanelVAE(nn.Module):
         """Callable ``x (B, N, 2) -> (B, N, 2)`` for fixed latents ``z`` (B, D): plugs into
         :func:`sewnb.implicit.meshing.extract_meshes`. Differentiable in x (and in z). Uses the folded
         FiLM weights (:meth:`FiLMDecoder.folded`); training uses :meth:`FiLMDecoder.forward`.
-        ``fn(x, rows)`` takes rows of queries of panel ``rows[r]`` each (``accepts_rows``)."""
+        ``fn(x, rows)`` takes rows of queries of panel ``rows[r]`` each (``accepts_rows``). For the grid
+        decoder, the grids are computed once here and every call reads them."""
+        if self.cfg.decoder == "grid":
+            return self._grid_field_fn(z)
         folded = self.decoder.folded(z)
 
         def fn(x: torch.Tensor, rows: torch.Tensor | None = None) -> torch.Tensor:
             return self.decoder.forward_folded(x, folded, rows)
+
+        fn.accepts_rows = True
+        return fn
+
+    def _grid_field_fn(self, z: torch.Tensor):
+        grids = self.decoder.modulation(z)
+
+        def fn(x: torch.Tensor, rows: torch.Tensor | None = None) -> torch.Tensor:
+            return self.decoder(x, mod=grids if rows is None else grids[rows.to(torch.long)])
 
         fn.accepts_rows = True
         return fn
