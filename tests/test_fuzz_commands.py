@@ -60,13 +60,11 @@ def mutated_folder(root: Path, seeds, n: int, seed: int) -> list[Path]:
     return files
 
 
-def assert_written_specs_valid(folder: Path, decoded: bool = False):
-    """Every spec written under ``folder`` passes ``validate``. ``decoded``: the VAE's round trip may
-    give a decoded panel whose boundary crosses itself (a result of the model, also on sound data);
-    nothing else (no stitch to a missing edge or panel, no broken number) may reach the output."""
+def assert_written_specs_valid(folder: Path):
+    """Every spec written under ``folder`` passes ``validate``: no stitch to a missing edge or panel,
+    no broken number, no decoded panel whose boundary crosses itself."""
     written = list(folder.rglob("*_specification.json"))
-    allowed = {"self_intersection"} if decoded else set()
-    bad = {str(f): pr for f in written if (pr := [p for p in validate_file(f) if p.kind not in allowed])}
+    bad = {str(f): pr for f in written if (pr := validate_file(f))}
     assert not bad, f"invalid output specs: {bad}"
     return written
 
@@ -95,7 +93,54 @@ def test_validate_stats_and_reconstruct_on_mutated_folders(tmp_path, seeds):
     rc, out, _ = run_cli(["reconstruct", "--data", str(few), "--out", str(tmp_path / "rec"),
                           "--resolution", "32", "--limit", "14"])
     assert rc == 1 and "4 invalid spec(s) skipped" in out
-    assert 0 < len(assert_written_specs_valid(tmp_path / "rec", decoded=True)) <= 10
+    assert 0 < len(assert_written_specs_valid(tmp_path / "rec")) <= 10
+
+
+@pytest.mark.timeout(120)
+def test_reconstruct_straightens_crossing_curves_and_never_writes_a_garment_it_cannot_make_valid(
+        tmp_path, monkeypatch):
+    """Two copies of the example decoded with the shipped VAE, the fit of their strap replaced: in the
+    first a cubic swings across the opposite side (untangling makes it straight: written, valid),
+    in the second the corners themselves cross (a bow-tie of lines: not written, named with its
+    input file, panel and edge, exit code 1)."""
+    from sewnb.implicit import meshing
+    from sewnb.pattern import Edge, Panel
+
+    fit, calls = meshing.mesh_to_panel, []
+
+    def refit(mesh, frame, name, **kw):
+        panel = fit(mesh, frame, name, **kw)
+        place = dict(translation=panel.translation, rotation=panel.rotation, label=panel.label)
+        square = np.array([[0, 0], [40, 0], [40, 50], [0, 50.0]])
+        if name != "strap":
+            return Panel(name, square, [Edge(i, (i + 1) % 4) for i in range(4)], **place)
+        calls.append(name)
+        if len(calls) == 1:  # edge 1 bulges 48 cm to the left, across edge 3
+            verts = np.array([[0, 0], [4, 0], [4, 30], [0, 30.0]])
+            edges = [Edge(0, 1), Edge(1, 2, "cubic", ((0.3, 1.6), (0.7, 1.6))), Edge(2, 3), Edge(3, 0)]
+        else:  # edges 0 and 2 cross: no curve to straighten
+            verts = np.array([[0, 0], [4, 30], [4, 0], [0, 30.0]])
+            edges = [Edge(i, (i + 1) % 4) for i in range(4)]
+        return Panel(name, verts, edges, **place)
+
+    monkeypatch.setattr(meshing, "mesh_to_panel", refit)
+    data = tmp_path / "in"
+    for name in ("a_curly", "b_crossed"):
+        p = example_pattern()
+        p.name = name
+        save_pattern(p, data / name / f"{name}_specification.json")
+    rc, out, _ = run_cli(["reconstruct", "--data", str(data), "--out", str(tmp_path / "rec"), "--resolution", "32"])
+    crossed = data / "b_crossed" / "b_crossed_specification.json"
+    assert rc == 1 and len(calls) == 2
+    assert f"not written: file {crossed}, panel 'strap', edge 0: decoded garment not written: panel boundary " \
+           f"crosses itself at edge 0" in out, out
+    assert "reconstructed 1 garments" in out and "1 garment(s) not written" in out and "1 curves straightened" in out
+    (written,) = assert_written_specs_valid(tmp_path / "rec")
+    assert written.parent.name == "a_curly" and not (tmp_path / "rec" / "b_crossed").exists()
+    rep = json.loads((tmp_path / "rec" / "reconstruct_report.json").read_text())
+    assert rep["n_garments"] == 1 and rep["n_straightened"] == 1
+    assert [(r["file"], r["panel"], r["edge"], r["kind"]) for r in rep["not_written"]] == [
+        (str(crossed), "strap", 0, "self_intersection")]
 
 
 @pytest.mark.timeout(60)

@@ -246,6 +246,27 @@ def test_the_shipped_checkpoint_sews_held_out_garments(garments):
     assert q.stitches and validate_pattern(q) == []
 
 
+def test_a_round_trip_folder_leaves_out_the_garments_reconstruct_did_not_write(tmp_path, garments):
+    """reconstruct writes no garment that fails validate and lists it in its report: scoring on
+    the folder leaves that garment out; a garment missing without a reason is still an error."""
+    import json
+
+    from sewnb.core.errors import ConfigError
+    from sewnb.pattern import save_pattern
+    from sewnb.stitching.evaluate import garments_to_score
+
+    data, rt = tmp_path / "data", tmp_path / "rt"
+    for g in garments[:2]:
+        save_pattern(g, data / g.name / f"{g.name}_specification.json")
+    kept, refused = garments[0].name, garments[1].name
+    save_pattern(garments[0], rt / kept / f"{kept}_specification.json")
+    with pytest.raises(ConfigError, match="not in the round-trip folder"):
+        garments_to_score(data, "roundtrip", rt, progress=False)
+    (rt / "reconstruct_report.json").write_text(json.dumps({"not_written": [
+        {"pattern": refused, "panel": "p", "edge": 0, "error": "decoded garment not written: ..."}]}))
+    assert [t.name for t, _ in garments_to_score(data, "roundtrip", rt, progress=False)] == [kept]
+
+
 def test_roundtrip_edges_are_decoded_when_no_folder_is_given(tmp_path, garments):
     """--edges roundtrip without --roundtrip: the panels go through vae_tutorial here, keep their
     names and placements, and the stitches are scored through the edge map."""

@@ -7,7 +7,13 @@ with the original name, placement, label and loop direction, and written as a GC
 Stitches are carried over: each stitched original edge maps to the decoded edge of the same panel
 whose midpoint is nearest (cm); panels that fail to decode keep their original outline and are
 listed in ``OUT/reconstruct_report.json``, with the stitches that could not be mapped one-to-one
-(a decoded panel with too few edges; see :func:`sewnb.implicit.roundtrip.rebuild`), so every written spec validates.
+(a decoded panel with too few edges; see :func:`sewnb.implicit.roundtrip.rebuild`).
+
+Every written spec passes ``validate``. A fitted curve that makes a decoded outline cross itself is
+made straight (:func:`sewnb.implicit.meshing.untangle`; counted as ``straightened``); a garment
+that is still invalid after that (corners that cross, :func:`sewnb.implicit.roundtrip.written_problems`)
+is not written: it is named with its input file, panel and edge in the report's ``not_written``
+and in the summary, and the exit code is 1.
 
 Every spec is read and checked as ``validate`` checks it (:func:`sewnb.pattern.gcio.load_valid_pattern`):
 an invalid one (a stitch to a missing edge or panel, a degenerate or self-crossing panel) is
@@ -47,7 +53,7 @@ def run(args) -> int:
     from ..core.fileio import atomic_write_json
     from ..core.report import emit
     from ..implicit import evaluate as vae_eval
-    from ..implicit.roundtrip import decode_garments, rebuild
+    from ..implicit.roundtrip import decode_garments, rebuild, written_problems
     from ..pattern import save_pattern
     from ..pattern.folders import find_split_file, spec_id
     from ..pattern.gcio import load_valid_pattern
@@ -66,7 +72,7 @@ def run(args) -> int:
         shutil.copyfile(split_file, out / split_file.name)
     todo = [f for f in files if not (out / spec_id(f) / f"{spec_id(f)}_specification.json").is_file()]
     mesh_kw = {"resolution": args.resolution} if args.resolution else None
-    rows, failed, dropped, bad, n_panels, n_stitches = [], [], [], [], 0, 0
+    rows, failed, dropped, bad, not_written, n_written, n_panels, n_stitches = [], [], [], [], [], 0, 0, 0
     for c in tqdm(range(0, len(todo), max(1, args.chunk)), desc="reconstruct", unit="chunk"):
         patterns = []
         for f in todo[c: c + max(1, args.chunk)]:
@@ -82,21 +88,33 @@ def run(args) -> int:
         failed += f
         for pat, panels in zip(patterns, decoded):
             rebuilt, lost = rebuild(pat, panels)
+            spec = out / pat.name / f"{pat.name}_specification.json"
+            problems = written_problems(rebuilt, spec)
+            if problems:  # still invalid after untangling: named and counted, never written
+                first = problems[0]
+                e = PatternError(f"decoded garment not written: {first.message}"
+                                 + (f" (and {len(problems) - 1} more problem(s))" if len(problems) > 1 else ""),
+                                 file=pat.meta.get("source", pat.name), panel=first.panel, edge=first.edge,
+                                 kind=first.kind)
+                not_written.append({"file": e.file, "pattern": pat.name, "panel": e.panel, "edge": e.edge,
+                                    "kind": e.kind, "error": str(e)})
+                print(f"not written: {e}")
+                continue
+            save_pattern(rebuilt, spec)
             dropped += [{"pattern": pat.name, **d} for d in lost]
+            n_written += 1
             n_panels += pat.n_panels
             n_stitches += len(pat.stitches)
-            try:
-                save_pattern(rebuilt, out / pat.name / f"{pat.name}_specification.json")
-            except PatternError as e:  # a decoded garment that cannot be written: reported, not fatal
-                bad.append({"file": pat.name, "error": f"decoded garment not written: {e}"})
-                print(f"not written: {pat.name}: {e}")
+    n_straight = sum(r.get("straightened", 0) for r in rows)
     atomic_write_json(out / "reconstruct_report.json", {"checkpoint": args.checkpoint, "data": str(args.data),
-                                                        "split": split, "n_garments": len(todo) - len(bad),
+                                                        "split": split, "n_garments": n_written,
                                                         "n_skipped": len(files) - len(todo),
-                                                        "n_panels": n_panels, "failed": failed,
-                                                        "bad_files": bad, "dropped_stitches": dropped})
+                                                        "n_panels": n_panels, "n_straightened": n_straight,
+                                                        "failed": failed, "bad_files": bad,
+                                                        "not_written": not_written, "dropped_stitches": dropped})
     summary = vae_eval.summarize(rows) if rows else []
-    emit(summary, f"reconstructed {len(todo) - len(bad)} garments ({n_panels} panels, {len(failed)} failed, "
-         f"{len(dropped)} of {n_stitches} stitches dropped; {len(files) - len(todo)} already there; "
-         f"{len(bad)} invalid spec(s) skipped) -> {out}", args.json, key="group")
-    return 1 if bad else 0
+    emit(summary, f"reconstructed {n_written} garments ({n_panels} panels, {len(failed)} failed, "
+         f"{n_straight} curves straightened, {len(dropped)} of {n_stitches} stitches dropped; "
+         f"{len(files) - len(todo)} already there; {len(bad)} invalid spec(s) skipped; "
+         f"{len(not_written)} garment(s) not written, invalid after decoding) -> {out}", args.json, key="group")
+    return 1 if bad or not_written else 0

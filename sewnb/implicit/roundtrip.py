@@ -1,10 +1,14 @@
 """The VAE round trip of whole garments: every panel encoded, decoded, meshed and fitted back into a
-GarmentCode panel with its original name, placement, label and loop direction
-(:func:`decode_garments`), and the original stitches carried onto the decoded edges one to one where
-that is possible (:func:`rebuild`). ``python -m sewnb reconstruct`` writes the result as GCD-layout
-specs; the stitch model trains on these decoded edges (:mod:`sewnb.stitching.data`).
+GarmentCode panel with its original name, placement, label and loop direction, a fitted curve that
+makes the outline cross itself straightened (:func:`decode_garments`), and the original stitches
+carried onto the decoded edges one to one where that is possible (:func:`rebuild`).
+``python -m sewnb reconstruct`` writes the result as GCD-layout specs (only those that pass
+``validate``: :func:`written_problems`); the stitch model trains on these decoded edges
+(:mod:`sewnb.stitching.data`).
 """
 from __future__ import annotations
+
+import json
 
 import numpy as np
 
@@ -56,11 +60,15 @@ def rebuild(pattern, decoded: dict):
 
 def decode_garments(model, info, patterns, batch: int = 16, mesh_kw: dict | None = None, progress: bool = False):
     """Encode, decode and mesh every panel of ``patterns``; returns ``(rows, decoded, failed)``:
-    the per-panel score rows, one ``{panel name: decoded Panel}`` per pattern (with the original
-    name, placement, label and loop direction) and the panels that failed, with their error."""
+    the per-panel score rows (each with ``straightened``, the fitted curves that
+    :func:`sewnb.implicit.meshing.untangle` made straight so the outline does not cross itself; the
+    scores are the mesh's, before the fit), one ``{panel name: decoded Panel}`` per pattern (with
+    the original name, placement, label and loop direction) and the panels that failed, with their
+    error. A panel whose corners alone make its outline cross itself stays in ``decoded`` as it
+    is (untangling keeps the corners): :func:`written_problems` names it."""
     from ..core.errors import SewnbError
     from ..implicit import evaluate as vae_eval
-    from ..implicit.meshing import mesh_to_panel
+    from ..implicit.meshing import mesh_to_panel, untangle
 
     items = [(p.name, n, p.panels[n]) for p in patterns for n in p.panel_order]
     ds = vae_eval.panel_dataset(items, info.config)
@@ -71,13 +79,49 @@ def decode_garments(model, info, patterns, batch: int = 16, mesh_kw: dict | None
         for name in pat.panel_order:
             orig, mesh, frame = pat.panels[name], meshes[k], ds.frames[k]
             k += 1
+            rows[k - 1]["straightened"] = 0
             if mesh is None:
                 failed.append({"pattern": pat.name, "panel": name, "error": rows[k - 1]["error"]})
                 continue
             try:
-                panels[name] = mesh_to_panel(mesh, frame, name, fit=True, ccw=orig.is_ccw,
-                                             translation=orig.translation, rotation=orig.rotation, label=orig.label)
+                panel = mesh_to_panel(mesh, frame, name, fit=True, ccw=orig.is_ccw,
+                                      translation=orig.translation, rotation=orig.rotation, label=orig.label)
             except SewnbError as e:
                 failed.append({"pattern": pat.name, "panel": name, "error": str(e)})
+                continue
+            panels[name], rows[k - 1]["straightened"] = untangle(panel)
         decoded.append(panels)
     return rows, decoded, failed
+
+
+def written_problems(pattern, path) -> list:
+    """What ``validate`` would find in ``pattern`` written to ``path``: the problems
+    (:class:`sewnb.pattern.validate.Problem`, naming the file, panel and edge) of the spec as it
+    would be read back, so a garment is written only when this is empty."""
+    from ..core.errors import PatternError
+    from ..pattern import pattern_to_dict
+    from ..pattern.gcio import read_pattern_dict
+    from ..pattern.validate import Problem, validate_pattern
+
+    try:
+        back, problems = read_pattern_dict(json.loads(json.dumps(pattern_to_dict(pattern), allow_nan=False)),
+                                           file=str(path), name=pattern.name)
+    except (ValueError, PatternError) as e:  # a NaN or infinite number cannot be written
+        return [Problem("bad_number", f"cannot write a pattern with NaN/infinite numbers ({e})", str(path))]
+    if back is not None:
+        problems = problems + validate_pattern(back, file=str(path), structure=False)
+    return problems
+
+
+def not_written(folder) -> dict:
+    """``{garment: reason}`` of the garments ``reconstruct`` decoded into ``folder`` but did not
+    write (invalid after decoding), from its ``reconstruct_report.json`` (empty without one). A
+    garment without a spec is decoded again by every run, so the latest report lists them all."""
+    from pathlib import Path
+
+    report = Path(folder) / "reconstruct_report.json"
+    try:
+        rows = json.loads(report.read_text()).get("not_written", [])
+    except (OSError, ValueError, AttributeError):
+        return {}
+    return {r["pattern"]: r.get("error", "") for r in rows if isinstance(r, dict) and "pattern" in r}

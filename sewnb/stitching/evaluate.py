@@ -60,7 +60,9 @@ def summarize(rows: list[dict], seconds: list[float]) -> dict:
 def garments_to_score(data_dir, edges: str = "true", roundtrip_dir=None, split: str | None = None,
                       limit: int | None = None, vae: str = "vae_tutorial", progress: bool = True, only=None):
     """``[(truth, input pattern), ...]``: the ground-truth patterns and what the predictors see
-    (the first ``limit`` garments of the split; of those whose id is in ``only``, when given)."""
+    (the first ``limit`` garments of the split; of those whose id is in ``only``, when given). From a
+    round-trip folder, the garments ``reconstruct`` decoded into an invalid pattern and did not
+    write (its report's ``not_written``) are left out; any other missing garment is an error."""
     from ..core.errors import ConfigError
     from ..learn.data import GCDDataset
 
@@ -72,10 +74,13 @@ def garments_to_score(data_dir, edges: str = "true", roundtrip_dir=None, split: 
     if edges == "true":
         return [(t, t) for t in truths]
     if roundtrip_dir is not None:
+        from ..implicit.roundtrip import not_written
         from ..pattern import load_pattern
         from ..pattern.folders import specs_by_id
 
         dec = specs_by_id(roundtrip_dir)
+        refused = not_written(roundtrip_dir)  # decoded into an invalid garment: left out of the scores
+        truths = [t for t in truths if t.name in dec or t.name not in refused]
         missing = [t.name for t in truths if t.name not in dec]
         if missing:
             raise ConfigError(f"{len(missing)} garments are not in the round-trip folder (e.g. {missing[0]}); "
