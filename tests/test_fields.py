@@ -147,6 +147,46 @@ def test_build_cache_roundtrip_and_reuse(tmp_path):
     assert F.load_cache(out)["query"].shape[1] == 128
 
 
+def test_an_interrupted_build_cache_resumes_from_its_partial_files(tmp_path, monkeypatch):
+    """Stopped part-way, a build keeps the chunks it finished; run again (even with another chunk
+    size) it goes on from them to the uninterrupted build's arrays and removes them. Partial files
+    of other settings are not used."""
+    from sewnb.pattern import Pattern, save_pattern
+
+    for g in range(7):
+        pat = Pattern(f"g{g}", {"a": F.demo_panel("a"), "b": F.demo_panel("b")}, [])
+        save_pattern(pat, tmp_path / "data" / pat.name / f"{pat.name}_specification.json")
+    kw = dict(n_boundary=32, n_query=64, progress=False)
+    whole = F.build_cache(tmp_path / "data", tmp_path / "whole.npz", chunk=2, **kw)
+    out = tmp_path / "cut.npz"
+    fields, calls = F.panel_fields, []
+
+    def stop_at_the_ninth(*a, **k):
+        calls.append(1)
+        if len(calls) == 9:
+            raise KeyboardInterrupt
+        return fields(*a, **k)
+
+    monkeypatch.setattr(F, "panel_fields", stop_at_the_ninth)
+    with pytest.raises(KeyboardInterrupt):
+        F.build_cache(tmp_path / "data", out, chunk=2, **kw)
+    monkeypatch.setattr(F, "panel_fields", fields)
+    assert sorted(f.name for f in F.parts_dir(out).iterdir()) == ["part_0000000.npz", "part_0000002.npz"]
+    other = F.build_cache(tmp_path / "data", tmp_path / "other.npz", chunk=2, seed=1, **kw)
+    (tmp_path / "other.npz").unlink()
+    F.parts_dir(out).rename(F.parts_dir(tmp_path / "other.npz"))  # seed 0's chunks under a seed-1 build
+    again = F.build_cache(tmp_path / "data", tmp_path / "other.npz", chunk=3, seed=1, **kw)
+    assert all(np.array_equal(other[k], again[k]) for k in other)
+    with pytest.raises(KeyboardInterrupt):  # cut again, then resumed with chunks of 3
+        monkeypatch.setattr(F, "panel_fields", stop_at_the_ninth)
+        calls.clear()
+        F.build_cache(tmp_path / "data", out, chunk=2, **kw)
+    monkeypatch.setattr(F, "panel_fields", fields)
+    resumed = F.build_cache(tmp_path / "data", out, chunk=3, **kw)
+    assert sorted(resumed) == sorted(whole) and all(np.array_equal(whole[k], resumed[k]) for k in whole)
+    assert not F.parts_dir(out).exists() and not list(tmp_path.glob("*.tmp"))
+
+
 def test_fields_command(tmp_path, capsys):
     from sewnb.cli import main
     from sewnb.pattern import Pattern, save_pattern

@@ -147,28 +147,36 @@ def test_a_killed_drape_resumes_from_its_rows(tmp_path, garments):
 
 
 @pytest.mark.timeout(300)
-def test_a_killed_fields_run_ends_with_the_cache_of_an_uninterrupted_run(tmp_path):
-    """``fields`` writes one cache file at the end: a killed run leaves no cache (or the old
-    one), its rerun writes the uninterrupted run's arrays, and a temporary file a run killed while
-    writing left is removed."""
+def test_a_killed_fields_run_resumes_to_the_cache_of_an_uninterrupted_run(tmp_path):
+    """``fields --chunk 3``: killed once its first partial files are written, run again, it says it
+    resumes part-way, writes the uninterrupted run's arrays, and leaves neither partial files nor
+    temporary files (also not the one a run killed while writing the cache left)."""
     import numpy as np
 
-    from sewnb.implicit.fields import load_cache
+    from sewnb.implicit.fields import load_cache, parts_dir
 
     data = REPO / "data_samples" / "patterns"
+    n_specs = len(list(data.glob("*/*_specification.json")))
     env = _env(tmp_path / "root")
-    opts = ["fields", "--data", str(data), "--n-query", "1024", "--n-boundary", "64"]
-    _run([*opts, "--out", str(tmp_path / "whole.npz")], env)
+    opts = ["fields", "--data", str(data), "--n-query", "1024", "--n-boundary", "64", "--chunk", "3"]
+    r = _run([*opts, "--out", str(tmp_path / "whole.npz")], env)
+    assert r.returncode == 0 and not parts_dir(tmp_path / "whole.npz").exists(), r.stderr[-2000:]
     out = tmp_path / "killed" / "fields.npz"
     out.parent.mkdir()
-    p_started = time.time()
-    _kill_when([*opts, "--out", str(out)], env, lambda: time.time() - p_started > 5)
+    parts = parts_dir(out)
+    _kill_when([*opts, "--out", str(out)], env, lambda: len(list(parts.glob("part_*.npz"))) >= 2)
     assert not out.exists()
+    kept = len(list(parts.glob("part_*.npz")))
+    assert 2 <= kept < n_specs / 3
     stale = out.parent / f".{out.name}.abc123.tmp"  # what a kill during the final write leaves
     stale.write_bytes(b"half")
     os.utime(stale, (1, 1))
     r = _run([*opts, "--out", str(out)], env)
     assert r.returncode == 0, r.stderr[-2000:]
+    assert "fields: resuming at pattern" in r.stderr and f"of {n_specs}" in r.stderr, r.stderr[-2000:]
+    done = int(r.stderr.split("resuming at pattern ")[1].split()[0])
+    assert 3 * 2 <= done < n_specs
     a, b = load_cache(tmp_path / "whole.npz"), load_cache(out)
     assert sorted(a) == sorted(b) and all(np.array_equal(a[k], b[k]) for k in a)
+    assert not parts.exists()
     _no_tmp(out.parent)

@@ -1,6 +1,9 @@
 """``python -m sewnb fields --data DIR --out NPZ``: exact SDF/UDF samples of every panel of a
 GCD-layout folder, cached in one ``.npz`` (written atomically; rerunning with the same settings
-and sources reuses it; a killed run is simply run again, and the temporary file it left is removed).
+and sources reuses it). Every ``--chunk`` patterns the samples so far are saved in a partial file
+beside it (:func:`sewnb.implicit.fields.build_cache`), so a killed run, run again, resumes where it
+stopped and ends with the uninterrupted run's cache; the partial files and any temporary file a
+kill left are removed.
 
 Every spec is read as ``validate`` checks it (:func:`sewnb.pattern.gcio.load_valid_patterns`): a
 broken one is named (file, panel, edge) and left out of the cache, and the exit code is then 1."""
@@ -20,6 +23,7 @@ def register(sub):
     p.add_argument("--scale", type=float, default=None, help="global cm per normalized unit (default: per panel)")
     p.add_argument("--limit", type=int, default=None, help="only the first N patterns (sorted)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--chunk", type=int, default=25, help="patterns per partial file (what a killed run keeps)")
     add_json_option(p)
     p.set_defaults(func=run)
 
@@ -44,8 +48,8 @@ def run(args) -> int:
     files = find_specs(data)[: args.limit] if args.limit else find_specs(data)
     if not files:
         raise ConfigError("no *_specification.json or *.json patterns found", file=str(data))
-    if min(args.n_query, args.n_boundary) < 1:
-        raise ConfigError("--n-query and --n-boundary must be >= 1")
+    if min(args.n_query, args.n_boundary, args.chunk) < 1:
+        raise ConfigError("--n-query, --n-boundary and --chunk must be >= 1")
     mix = QueryMix(*args.mix) if args.mix else QueryMix()
     out = Path(args.out) if args.out else config.cache_dir() / f"fields_{data.name}.npz"
     _, bad = load_valid_patterns(files)
@@ -60,7 +64,7 @@ def run(args) -> int:
         if stale.stat().st_mtime < started - 1:
             stale.unlink(missing_ok=True)
     c = build_cache(files, out, n_boundary=args.n_boundary, n_query=args.n_query, mix=mix, seed=args.seed,
-                    scale=args.scale)
+                    scale=args.scale, chunk=args.chunk)
     scale = c["frame"][:, 2]
     rows = [dict(patterns=len(files), panels=int(len(c["panel"])), n_query=int(c["query"].shape[1]),
                  inside_fraction=float((c["sdf"] < 0).mean()), scale_min_cm=float(scale.min()),

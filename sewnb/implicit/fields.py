@@ -429,15 +429,70 @@ def _pad(arrays, width: int) -> np.ndarray:
     return out
 
 
+ROW_KEYS = ("boundary", "query", "sdf", "udf", "endpoints", "frame", "pattern", "panel")
+
+
+def parts_dir(out_npz) -> Path:
+    """The folder of a :func:`build_cache` run's partial files: ``.<name>.parts`` beside the cache."""
+    out_npz = Path(out_npz)
+    return out_npz.parent / f".{out_npz.name}.parts"
+
+
+def _write_part(path: Path, rows: dict, config_json: str, rng, first: int, count: int) -> None:
+    """One chunk's rows, the generator's state after it and the chunk's patterns, written atomically."""
+    from ..core.fileio import atomic_open
+
+    n_end = np.array([len(e) for e in rows["endpoints"]], dtype=np.int64)
+    arrays = {k: np.asarray(rows[k]) for k in ("boundary", "query", "sdf", "udf", "frame")}
+    arrays.update(endpoints=_pad(rows["endpoints"], int(n_end.max(initial=1))), n_endpoints=n_end,
+                  pattern=np.asarray(rows["pattern"], dtype=str), panel=np.asarray(rows["panel"], dtype=str),
+                  config=np.asarray(config_json), rng=np.asarray(json.dumps(rng.bit_generator.state)),
+                  first=np.asarray(first), count=np.asarray(count))
+    with atomic_open(path, "wb") as f:  # uncompressed: written often, removed soon
+        np.savez(f, **arrays)
+
+
+def _resume(parts: Path, config_json: str, rows: dict, rng) -> int:
+    """Read the partial files of an earlier run with the same config in chunk order into ``rows``
+    and restore the generator's state after the last one; returns the number of patterns they
+    cover. Files of another config, unreadable ones and those after a gap are removed."""
+    done, ok = 0, True
+    for f in sorted(parts.glob("part_*.npz")):
+        if ok:
+            try:
+                with np.load(f, allow_pickle=False) as z:
+                    ok = str(z["config"]) == config_json and int(z["first"]) == done
+                    part = {k: z[k] for k in z.files} if ok else None
+            except (OSError, ValueError, KeyError, EOFError):
+                ok = False
+        if not ok:
+            f.unlink(missing_ok=True)
+            continue
+        for k in ("boundary", "query", "sdf", "udf", "frame", "pattern", "panel"):
+            rows[k] += [str(v) for v in part[k]] if k in ("pattern", "panel") else list(part[k])
+        rows["endpoints"] += [e[:n] for e, n in zip(part["endpoints"], part["n_endpoints"])]
+        rng.bit_generator.state = json.loads(str(part["rng"]))
+        done += int(part["count"])
+    return done
+
+
 def build_cache(patterns, out_npz, n_boundary: int = 512, n_query: int = 4096, mix: QueryMix | None = None,
-                seed: int = 0, scale: float | None = None, progress: bool = True) -> dict:
+                seed: int = 0, scale: float | None = None, progress: bool = True, chunk: int = 25) -> dict:
     """Exact samples of every panel in a dataset, written atomically to one ``.npz``.
 
     Arrays: ``boundary (P,Nb,2)``, ``query (P,Nq,2)``, ``sdf/udf (P,Nq)``, ``endpoints (P,Kmax,2)``
     zero-padded with ``n_endpoints (P,)``, ``frame (P,3)`` = [cx, cy, scale], ``pattern``/``panel``
     names and ``config`` (JSON). If ``out_npz`` already holds the same config and sources, it is
     reused (the command is cheap to rerun).
+
+    Resumable: every ``chunk`` patterns, the rows so far are saved as a partial file (with the
+    random generator's state) in :func:`parts_dir`; a killed build run again with the same
+    config reads them and goes on from there, so it ends with the arrays of an uninterrupted
+    build. The partial files are removed once the cache is written.
     """
+    import shutil
+    import sys
+
     from tqdm.auto import tqdm
 
     from ..core.fileio import atomic_open
@@ -445,29 +500,50 @@ def build_cache(patterns, out_npz, n_boundary: int = 512, n_query: int = 4096, m
     mix = mix or QueryMix()
     if isinstance(patterns, (str, Path)):
         patterns = find_specs(patterns)
+    patterns = list(patterns)
     sources = [str(p) if isinstance(p, (str, Path)) else p.name for p in patterns]
     config = dict(version=CACHE_VERSION, n_boundary=n_boundary, n_query=n_query, mix=mix.__dict__,
                   seed=seed, scale=scale, density=DENSITY,
                   sources_sha=hashlib.sha256("\n".join(sources).encode()).hexdigest())
     config_json = json.dumps(config, sort_keys=True, default=list)
     out_npz = Path(out_npz)
+    parts = parts_dir(out_npz)
     if out_npz.exists():
         try:
             old = load_cache(out_npz)
             if str(old["config"]) == config_json:
+                shutil.rmtree(parts, ignore_errors=True)
                 return old
         except Exception:  # unreadable/old cache: rebuild
             pass
     rng = np.random.default_rng(seed)
-    rows = {k: [] for k in ("boundary", "query", "sdf", "udf", "endpoints", "frame", "pattern", "panel")}
-    bar = tqdm(list(patterns), desc="fields", unit="pattern", disable=not progress)
-    for src in bar:
-        for pat_name, name, panel in iter_panels([src]):
-            s = panel_fields(panel, n_boundary, n_query, mix, rng, scale)
-            for k, v in (("boundary", s.boundary), ("query", s.query), ("sdf", s.sdf), ("udf", s.udf),
-                         ("endpoints", s.endpoints), ("frame", s.frame.as_array()),
-                         ("pattern", pat_name), ("panel", name)):
-                rows[k].append(v)
+    rows = {k: [] for k in ROW_KEYS}
+    done = 0
+    if parts.is_dir():
+        for stale in parts.glob("*.tmp"):  # a partial file whose write was killed
+            stale.unlink(missing_ok=True)
+        done = _resume(parts, config_json, rows, rng)
+        if done:
+            print(f"fields: resuming at pattern {done} of {len(patterns)} ({len(rows['panel'])} panels "
+                  f"from {parts})", file=sys.stderr)
+    chunk = max(1, int(chunk))
+    bar = tqdm(total=len(patterns), initial=done, desc="fields", unit="pattern", disable=not progress)
+    for first in range(done, len(patterns), chunk):
+        new = {k: [] for k in ROW_KEYS}
+        for src in patterns[first: first + chunk]:
+            for pat_name, name, panel in iter_panels([src]):
+                s = panel_fields(panel, n_boundary, n_query, mix, rng, scale)
+                for k, v in (("boundary", s.boundary), ("query", s.query), ("sdf", s.sdf), ("udf", s.udf),
+                             ("endpoints", s.endpoints), ("frame", s.frame.as_array()),
+                             ("pattern", pat_name), ("panel", name)):
+                    new[k].append(v)
+            bar.update(1)
+        count = min(chunk, len(patterns) - first)
+        if first + count < len(patterns):  # the last chunk goes straight into the cache
+            _write_part(parts / f"part_{first:07d}.npz", new, config_json, rng, first, count)
+        for k in ROW_KEYS:
+            rows[k] += new[k]
+    bar.close()
     n_end = np.array([len(e) for e in rows["endpoints"]], dtype=np.int64)
     arrays = dict(
         boundary=np.asarray(rows["boundary"], np.float32), query=np.asarray(rows["query"], np.float32),
@@ -478,6 +554,7 @@ def build_cache(patterns, out_npz, n_boundary: int = 512, n_query: int = 4096, m
         config=np.asarray(config_json))
     with atomic_open(out_npz, "wb") as f:
         np.savez_compressed(f, **arrays)
+    shutil.rmtree(parts, ignore_errors=True)
     return arrays
 
 
