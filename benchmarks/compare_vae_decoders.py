@@ -1,4 +1,4 @@
-"""Panel VAE designs side by side: each trained for the same wall-clock on the same data and threads.
+"""Panel VAE designs side by side: each trained for the same CPU time on the same data and threads.
 
     SEWNB_THREADS=1 .venv/bin/python benchmarks/compare_vae_decoders.py --data .cache/garments_600_seed1 \
         --minutes 20 --design mlp=tutorial: --design grid-heatmap=grid: \
@@ -7,8 +7,10 @@
 
 ``--design NAME=PRESET:KEY=VALUE[,KEY=VALUE...]`` names a preset of :mod:`sewnb.implicit.train` and
 overrides (``section.key``, values parsed as JSON), as ``compare_vae_configs.py --variant`` does. For
-each design, a short probe run measures the seconds per training step on this machine now, the
-number of steps is set so the run takes ``--minutes`` (the cosine schedule then fits that length),
+each design, a short probe run measures the CPU seconds per training step (process time: with
+``SEWNB_THREADS=1`` it is the wall-clock of an idle machine, and a shared machine's load does not
+change it), the number of steps is set so the run takes ``--minutes`` of it (the cosine schedule
+then fits that length),
 the model trains on the folder's train split, is stored as a checkpoint under
 ``SEWNB_CACHE/compare_vae/<NAME>`` (so ``tune_vae_mesher.py --root`` can choose its thresholds on
 validation panels), and is scored with its design's mesher settings
@@ -47,12 +49,15 @@ def parse_design(text: str) -> tuple[str, str, dict]:
     return name, preset, parse_variant(f"{name}={over}")[1]
 
 
-def seconds_per_step(preset: str, over: dict, items) -> float:
-    """Training seconds per step of a design, from a :data:`PROBE_STEPS`-step run on ``items``."""
+def cpu_seconds_per_step(preset: str, over: dict, items) -> float:
+    """CPU seconds per training step of a design, from a :data:`PROBE_STEPS`-step run on ``items``
+    (after one run that builds its field grids, so only training is timed)."""
     cfg = variant_config(preset, PROBE_STEPS, over)
     cfg["train"].update(val_every=0, ckpt_every=0)
-    _, met = vae_train.train_vae(cfg, items, None, progress=False)
-    return met["train_wall_s"] / PROBE_STEPS
+    vae_train.train_vae({**cfg, "train": {**cfg["train"], "steps": 1}}, items, None, progress=False)
+    t0 = time.process_time()
+    vae_train.train_vae(cfg, items, None, progress=False)
+    return (time.process_time() - t0) / PROBE_STEPS
 
 
 def score(model, cfg, items) -> dict:
@@ -65,7 +70,7 @@ def main(argv=None):
     ap.add_argument("--data", default=None, help="GCD-layout folder with train and test splits (sewnb-generated)")
     ap.add_argument("--gcd", default=None, help="real GarmentCodeData folder (default: the shared samples, if any)")
     ap.add_argument("--design", action="append", default=[], help="NAME=PRESET:KEY=VALUE,... (repeatable)")
-    ap.add_argument("--minutes", type=float, default=20.0, help="training wall-clock per design")
+    ap.add_argument("--minutes", type=float, default=20.0, help="training CPU minutes per design")
     ap.add_argument("--n-test", type=int, default=400)
     ap.add_argument("--n-gcd", type=int, default=400)
     ap.add_argument("--score-only", action="store_true", help="rescore the stored checkpoints, no training")
@@ -76,10 +81,10 @@ def main(argv=None):
         run(args)
     rows = [json.loads(p.read_text()) for p in sorted(RESULTS.glob("*.json"))]
     table = [{"design": r["design"], "preset": r["preset"], "overrides": r["overrides"], "params": r["params"],
-              "steps": r["steps"], "train_s": r["train_s"],
+              "steps": r["steps"], "cpu_s": r["cpu_s"], "wall_s": r["wall_s"],
               **{f"test {k}": r["test"][k] for k in COLUMNS}, **{f"gcd {k}": r["gcd"].get(k) for k in COLUMNS}}
              for r in rows]
-    emit(table, "panel VAE designs, equal training wall-clock; test = sewnb test split, gcd = real samples",
+    emit(table, "panel VAE designs, equal training CPU time; test = sewnb test split, gcd = real samples",
          args.json, key="design")
     return 0
 
@@ -99,17 +104,17 @@ def run(args) -> None:
             model, info = vae_eval.load_vae(name, root=root)
             cfg, met = info.config, info.metrics
         else:
-            per_step = seconds_per_step(preset, over, train_items[:256])
+            per_step = cpu_seconds_per_step(preset, over, train_items[:256])
             steps = max(PROBE_STEPS, int(args.minutes * 60 / per_step))
             cfg = variant_config(preset, steps, over)
-            print(f"{name}: {per_step:.2f} s per step -> {steps} steps", flush=True)
-            t0 = time.time()
+            print(f"{name}: {per_step:.2f} CPU s per step -> {steps} steps", flush=True)
+            t0 = time.process_time()
             model, met = vae_train.train_vae(cfg, train_items, val_items, progress=False)
-            met["wall_s_with_data"] = round(time.time() - t0, 1)
+            met["cpu_s"] = round(time.process_time() - t0, 1)
             checkpoints.save(name, model, cfg, met, root=root)
             model.mesh = {}
         row = {"design": name, "preset": preset, "overrides": json.dumps(over), "params": met["n_params"],
-               "steps": cfg["train"]["steps"], "train_s": met["train_wall_s"],
+               "steps": cfg["train"]["steps"], "cpu_s": met.get("cpu_s"), "wall_s": met["train_wall_s"],
                "mesher": vae_eval.mesh_settings(model),
                "test": score(model, cfg, test_items), "gcd": score(model, cfg, gcd_items) if gcd_items else {},
                "date": time.strftime("%Y-%m-%d %H:%M"), "load": Path("/proc/loadavg").read_text().split()[:3]}

@@ -151,3 +151,15 @@ def test_minima_endpoint_mode_meshes_an_exact_field_with_the_right_edge_count():
     assert meshes[0].n_edges == panel.n_edges
     with pytest.raises(ConfigError):
         extract_meshes(ExactField([panel]), 1, resolution=32, endpoint_mode="peaks")
+
+
+def test_mesher_settings_follow_the_design_and_the_checkpoint(tmp_path):
+    from sewnb.learn import checkpoints
+
+    heat = grid_config(steps=1)
+    model = build_vae(heat)
+    assert vae_eval.mesh_settings(model)["endpoint_mode"] == "minima"
+    assert vae_eval.mesh_settings(build_vae(grid_config(steps=1, endpoint="udf"))) == vae_eval.MESH_DEFAULTS
+    checkpoints.save("g", model, {**heat, "mesh": {"converge_tol": 0.033}}, {}, root=tmp_path)
+    loaded, _ = vae_eval.load_vae("g", root=tmp_path)
+    assert vae_eval.mesh_settings(loaded) == {**vae_eval.GRID_MESH_DEFAULTS, "converge_tol": 0.033}

@@ -1,4 +1,4 @@
-"""Notebook 03 (the panel VAE): the KL term of a diagonal Gaussian, the reparameterisation."""
+"""Notebook 03 (the panel VAE): the KL term of a diagonal Gaussian, the reparameterisation, d_p from a heatmap."""
 from __future__ import annotations
 
 from .base import Exercise, Mistake, close_to, register
@@ -70,4 +70,42 @@ register(Exercise(
         Mistake("ε is scaled and then added to μ.", lambda mu, logvar, eps: mu * eps * (0.5 * logvar).exp()),
     ),
     note="z stays differentiable in μ and log σ²: the randomness sits in ε alone.",
+))
+
+
+def _heat_given():
+    import torch
+
+    g = torch.Generator().manual_seed(5)
+    return {"logit": 4.0 * torch.randn(12, generator=g, dtype=torch.float64) - 2.0, "sigma": 0.025}
+
+
+def _log_sigmoid(x):
+    import torch
+
+    return torch.nn.functional.logsigmoid(x)
+
+
+def _heat_dp(logit, sigma):
+    import torch
+
+    from ..models.vae import GridDecoder, VAEConfig
+
+    dec = GridDecoder(VAEConfig(decoder="grid", endpoint="heatmap", heat_sigma=sigma, grid=8,
+                                grid_channels=(4, 4)))
+    return dec.fields(torch.stack([torch.zeros_like(logit), logit], -1))[:, 1]
+
+
+register(Exercise(
+    "03.3", "The grid decoder's endpoint distance: d_p from heatmap logits ℓ, where h = sigmoid(ℓ) = exp(-d_p² / 2σ²).",
+    _heat_given, _heat_dp, close_to("d_p", rtol=1e-6, atol=1e-7),
+    mistakes=(
+        Mistake("h is sigmoid(ℓ), not ℓ itself: apply the sigmoid first.",
+                lambda logit, sigma: sigma * (2 * logit.abs()).sqrt()),
+        Mistake("Solve h = exp(-d²/2σ²) for d: d = σ √(−2 ln h) — the square root is missing.",
+                lambda logit, sigma: -2 * sigma * _log_sigmoid(logit)),
+        Mistake("Mind the factor 2 inside the root: d² = −2σ² ln h.",
+                lambda logit, sigma: sigma * (-_log_sigmoid(logit)).sqrt()),
+    ),
+    note="−ln sigmoid(ℓ) = softplus(−ℓ) is the stable form: GridDecoder.fields computes σ √(2 softplus(−ℓ)).",
 ))

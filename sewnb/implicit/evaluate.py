@@ -24,15 +24,17 @@ from ..pattern import metrics as M
 # alternatives (looser convergence, ridge merge) are in benchmarks/RESULTS.md, "Meshing".
 MESH_DEFAULTS = dict(resolution=128, eps=0.05, converge_tol=0.03, cluster_eps=0.04, n_descent=6, ridge_tol=None)
 # the same for the grid decoder with a heatmap endpoint channel: its peaks have different heights, so the
-# endpoints are the local minima of d_p = sigma sqrt(-2 ln h) below converge_tol (h > 0.2 at sigma 0.025),
-# at least minima_radius apart (sewnb.implicit.endpoints.grid_minima); chosen the same way
-GRID_MESH_DEFAULTS = dict(MESH_DEFAULTS, endpoint_mode="minima", converge_tol=0.045, minima_radius=0.05)
+# endpoints are the local minima of d_p = sigma sqrt(-2 ln h) below converge_tol (h > 0.28 at sigma 0.025),
+# at least minima_radius apart (sewnb.implicit.endpoints.grid_minima); chosen the same way (64 validation
+# panels, benchmarks/RESULTS.md "Panel VAE designs")
+GRID_MESH_DEFAULTS = dict(MESH_DEFAULTS, endpoint_mode="minima", converge_tol=0.04, minima_radius=0.04)
 
 
 def mesh_settings(model) -> dict:
-    """The mesher thresholds for ``model``: its design's defaults, then the ``mesh`` section of its
-    checkpoint config (``model.mesh``, set by :func:`load_vae`), if any."""
-    base = GRID_MESH_DEFAULTS if getattr(model.cfg, "decoder", "mlp") == "grid" else MESH_DEFAULTS
+    """The mesher thresholds for ``model``: its design's defaults (:data:`GRID_MESH_DEFAULTS` for a
+    heatmap endpoint channel, else :data:`MESH_DEFAULTS`), then the ``mesh`` section of its checkpoint
+    config (``model.mesh``, set by :func:`load_vae`), if any."""
+    base = GRID_MESH_DEFAULTS if getattr(model.cfg, "endpoint", "udf") == "heatmap" else MESH_DEFAULTS
     return {**base, **(getattr(model, "mesh", None) or {})}
 
 # a vertex where the outline turns by less than this (degrees) is "smooth": a collinear split or a

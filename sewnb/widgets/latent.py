@@ -62,14 +62,16 @@ class View:
 
 
 def decode_view(model, z: torch.Tensor, resolution: int = 96, mesh_resolution: int = 64) -> View:
-    """Decode one latent (1, D): the two fields on a ``resolution``^2 grid, and its mesh."""
+    """Decode one latent (1, D): the two fields on a ``resolution``^2 grid, and its mesh (with the
+    mesher settings of the model's design, :func:`sewnb.implicit.evaluate.mesh_settings`)."""
+    from ..implicit.evaluate import mesh_settings
     from ..implicit.meshing import extract_meshes
 
     g = np.linspace(-1, 1, resolution)
     xy = np.stack(np.meshgrid(g, g), -1).reshape(1, -1, 2)
     with torch.no_grad():
         f = model.decode(torch.as_tensor(xy, dtype=torch.float32), z).numpy()[0]
-    mesh = extract_meshes(model.field_fn(z), 1, resolution=mesh_resolution)[0]
+    mesh = extract_meshes(model.field_fn(z), 1, **{**mesh_settings(model), "resolution": mesh_resolution})[0]
     loop = mesh.boundary() if len(mesh.loop) else np.zeros((0, 2))
     return View(f[:, 0].reshape(resolution, resolution), f[:, 1].reshape(resolution, resolution), loop,
                 np.asarray(mesh.endpoints).reshape(-1, 2), abs(mesh.area()) if len(mesh.loop) else 0.0)
