@@ -25,29 +25,31 @@ import sewnb
 from sewnb.core.report import emit
 from sewnb.implicit import fields as F
 from sewnb.implicit import meshing as M
-from sewnb.implicit.evaluate import MESH_DEFAULTS
+from sewnb.implicit.evaluate import MESH_DEFAULTS, mesh_settings
 
 
 def mlp_field(batch: int, checkpoint: str | None):
+    """``(field, name, mesher settings)``: a checkpoint's field on real panels' latents (with the
+    settings ``evaluate vae`` uses for its design), or a tutorial-size MLP around a circle."""
     from sewnb.implicit.train import preset_config
-    from sewnb.models.vae import PanelVAE, build_vae
+    from sewnb.models.vae import PanelVAE
 
     if checkpoint:
         from sewnb.implicit import evaluate as vae_eval
         from sewnb.implicit import train as vae_train
-        from sewnb.learn import checkpoints
 
-        vae, info = checkpoints.load(checkpoint, build_vae)
+        vae, info = vae_eval.load_vae(checkpoint)
         files = spec_files()
         if not files:
-            return vae.field_fn(torch.randn(batch, vae.z_dim) * 0.5), "vae checkpoint, random latents"
+            return vae.field_fn(torch.randn(batch, vae.z_dim) * 0.5), "vae checkpoint, random latents", \
+                mesh_settings(vae)
         items = []
         for f in files:  # the encoder's latents of the first `batch` real GCD panels (never trained on)
             items += vae_train.load_items([f])
             if len(items) >= batch:
                 break
         z = vae_eval.encode(vae, vae_eval.panel_dataset(items[:batch], info.config))
-        return vae.field_fn(z), "vae checkpoint, GCD panels' latents"
+        return vae.field_fn(z), "vae checkpoint, GCD panels' latents", mesh_settings(vae)
     vae = PanelVAE(preset_config("tutorial")["model"]).eval()
     z = torch.randn(batch, vae.z_dim)
     fn = vae.field_fn(z)
@@ -56,7 +58,7 @@ def mlp_field(batch: int, checkpoint: str | None):
         c = x.norm(dim=-1) - 0.6
         return torch.stack([c, (x - 0.6).norm(dim=-1)], -1) + 0.01 * fn(x, rows)
     field.accepts_rows = True
-    return field, "tutorial-size MLP"
+    return field, "tutorial-size MLP", MESH_DEFAULTS
 
 
 def spec_files() -> list:
@@ -97,14 +99,14 @@ def speed_rows(resolutions, batches, checkpoint):
             t, c = time_it(lambda: M.extract_meshes(exact, b, resolution=res))
             rows.append(dict(field=f"exact ({what})", resolution=res, batch=b, ms_per_panel=1000 * t / b,
                              cpu_ms_per_panel=1000 * c / b))
-            field, name = mlp_field(b, checkpoint)
+            field, name, settings = mlp_field(b, checkpoint)
             t, c = time_it(lambda: M.extract_meshes(field, b, resolution=res))
             rows.append(dict(field=name, resolution=res, batch=b, ms_per_panel=1000 * t / b,
                              cpu_ms_per_panel=1000 * c / b))
-            # the thresholds `evaluate vae` uses for learned fields (vae_eval.MESH_DEFAULTS: 6 descent steps)
-            kw = {**MESH_DEFAULTS, "resolution": res}
+            # the thresholds `evaluate vae` uses for this field (vae_eval.mesh_settings)
+            kw = {**settings, "resolution": res}
             t, c = time_it(lambda: M.extract_meshes(field, b, **kw))
-            rows.append(dict(field=f"{name}, vae_eval.MESH_DEFAULTS", resolution=res, batch=b,
+            rows.append(dict(field=f"{name}, vae_eval.mesh_settings", resolution=res, batch=b,
                              ms_per_panel=1000 * t / b, cpu_ms_per_panel=1000 * c / b))
     return rows
 

@@ -163,3 +163,17 @@ def test_mesher_settings_follow_the_design_and_the_checkpoint(tmp_path):
     checkpoints.save("g", model, {**heat, "mesh": {"converge_tol": 0.033}}, {}, root=tmp_path)
     loaded, _ = vae_eval.load_vae("g", root=tmp_path)
     assert vae_eval.mesh_settings(loaded) == {**vae_eval.GRID_MESH_DEFAULTS, "converge_tol": 0.033}
+
+
+def test_shipped_grid_checkpoint_is_the_documented_run_and_decodes_the_sample_panels():
+    from sewnb.core.config import patterns_dir
+
+    model, info = vae_eval.load_vae("vae_grid")
+    assert info.config == vae_train.preset_config("grid", steps=vae_train.SHIPPED_GRID_STEPS)
+    command = info.metrics["command"]
+    assert "--preset grid" in command and f"--steps {vae_train.SHIPPED_GRID_STEPS}" in command
+    test_items = vae_train.load_items(vae_train.split_files(patterns_dir(), "test"))
+    rows = vae_eval.reconstruct(model, vae_eval.panel_dataset(test_items, info.config), progress=False)
+    s = vae_eval.summarize(rows)[0]
+    assert s["n"] == len(test_items) >= 20
+    assert s["iou"] > 0.93 and s["edge_acc"] >= 0.8 and s["endpoint_med_cm"] < 0.5  # 0.968 / 1.0 / 0.12 when shipped

@@ -24,10 +24,10 @@ from ..pattern import metrics as M
 # alternatives (looser convergence, ridge merge) are in benchmarks/RESULTS.md, "Meshing".
 MESH_DEFAULTS = dict(resolution=128, eps=0.05, converge_tol=0.03, cluster_eps=0.04, n_descent=6, ridge_tol=None)
 # the same for the grid decoder with a heatmap endpoint channel: its peaks have different heights, so the
-# endpoints are the local minima of d_p = sigma sqrt(-2 ln h) below converge_tol (h > 0.28 at sigma 0.025),
-# at least minima_radius apart (sewnb.implicit.endpoints.grid_minima); chosen the same way (64 validation
-# panels, benchmarks/RESULTS.md "Panel VAE designs")
-GRID_MESH_DEFAULTS = dict(MESH_DEFAULTS, endpoint_mode="minima", converge_tol=0.04, minima_radius=0.04)
+# endpoints are the local minima of d_p = sigma sqrt(-2 ln h) below converge_tol (h > 0.49 at sigma 0.025),
+# at least minima_radius apart (sewnb.implicit.endpoints.grid_minima); chosen the same way for vae_grid
+# (``tune_vae_mesher.py --checkpoint vae_grid --n 128``; benchmarks/RESULTS.md, "Panel VAE designs")
+GRID_MESH_DEFAULTS = dict(MESH_DEFAULTS, endpoint_mode="minima", converge_tol=0.03, minima_radius=0.04)
 
 
 def mesh_settings(model) -> dict:

@@ -84,6 +84,9 @@ PRESETS = {"tutorial": _TUTORIAL, "paper": _PAPER, "grid": _GRID}
 # ``python -m sewnb train vae --preset tutorial --steps 4000 --data DIR --out vae_tutorial``.
 # Its config is ``preset_config("tutorial", steps=SHIPPED_STEPS)``; its metrics.json has the wall time.
 SHIPPED_STEPS = 4000
+# The shipped ``vae_grid`` checkpoint (the grid preset): ``python -m sewnb train vae --preset grid --steps 2400
+# --data DIR --out vae_grid`` on the same 600 garments, about 25 CPU minutes on one thread.
+SHIPPED_GRID_STEPS = 2400
 
 
 def preset_config(name: str = "tutorial", steps: int | None = None) -> dict:
