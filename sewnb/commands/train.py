@@ -20,11 +20,12 @@ def _version(pkg: str) -> str:
         return "absent"
 
 
-def _add_run_options(p, model: str, minutes: int):
+def _add_run_options(p, model: str, minutes: int, extra: str = ""):
     """The options every ``train <model>`` has: preset, steps, checkpoint name, resume."""
     # no choices= here: listing the presets would import torch for every command's --help;
     # an unknown preset is a ConfigError from preset_config
-    p.add_argument("--preset", default="tutorial", help=f"tutorial (CPU, about {minutes} min) | paper (GPU scale)")
+    p.add_argument("--preset", default="tutorial",
+                   help=f"tutorial (CPU, about {minutes} min) | {extra}paper (GPU scale)")
     p.add_argument("--steps", type=int, default=None, help="override the preset's number of steps")
     p.add_argument("--out", default=None, help=f"checkpoint name (default {model}_<preset>)")
     p.add_argument("--no-resume", action="store_true", help="ignore a resume state from an earlier, killed run")
@@ -43,7 +44,7 @@ def _run_dir(name: str, no_resume: bool):
 
 
 def _add_vae(p):
-    _add_run_options(p, "vae", 20)
+    _add_run_options(p, "vae", 20, "grid (the grid decoder with heatmap endpoints, CPU, about 18 min) | ")
     p.add_argument("--data", required=True, help="GCD-layout folder of (generated) garments; its train split is used")
     p.add_argument("--eval-limit", type=int, default=400, help="test panels scored after training (0: skip)")
 

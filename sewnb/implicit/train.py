@@ -65,12 +65,14 @@ _PAPER = {  # the paper gives no sizes; these follow DeepSDF/ISP-scale decoders 
 }
 # The grid decoder (models/vae.py): z -> the whole field on a 64^2 lattice in one conv pass, read
 # bicubically; a heatmap endpoint channel trained by a focal loss; a conv encoder over the exact field
-# grid. One step (32 panels) costs about what an MLP step does, but every node is supervised.
+# grid. A step (32 panels) costs about half an MLP step (0.6-0.75 against 1.2-1.6 CPU s), and every node is
+# supervised. Evidence: benchmarks/RESULTS.md, "Panel VAE designs".
 _GRID = {
     "model": VAEConfig(z_dim=32, decoder="grid", encoder="grid", grid=64, grid_channels=(256, 128, 64, 32, 16),
                        endpoint="heatmap", heat_sigma=0.025, enc_grid=64,
                        enc_grid_channels=(16, 32, 64, 128)).to_dict(),
-    "train": dict(steps=2000, batch_size=32, lr=2e-3, weight_decay=0.0, lr_schedule="cosine", warmup=50,
+    # 1,500 steps: about 18 min on one thread at 0.6-0.75 CPU s per step (the 20-minute budget of a preset)
+    "train": dict(steps=1500, batch_size=32, lr=2e-3, weight_decay=0.0, lr_schedule="cosine", warmup=50,
                   grad_clip=1.0, val_every=250, ckpt_every=250, log_every=25, seed=0),
     "loss": dict(lambda_grad=0.0, lambda_kl=1e-5, udf_trunc=0.3, n_eik=0, near_weight=4.0, near_width=0.05,
                  endpoint_weight=1.0),
