@@ -19,6 +19,8 @@ import sys
 import time
 from pathlib import Path
 
+from spec_folders import spec_files
+
 
 def _best(fn, repeat: int) -> float:
     best = float("inf")
@@ -53,22 +55,14 @@ def main(argv=None) -> int:
     ap.add_argument("--compare", default=None, help="check the outcomes against this JSON file")
     args = ap.parse_args(argv)
 
-    from sewnb.core.config import shared_data_dir
     from sewnb.core.fileio import atomic_write_json
     from sewnb.core.report import emit
     from sewnb.pattern import load_pattern
     from sewnb.pattern import validate as V
     from sewnb.pattern.gcio import load_valid_pattern
 
-    folders = [Path(f) for f in args.folders]
-    if not folders:
-        if shared_data_dir() is None:
-            print("no folders given and shared/data is absent", file=sys.stderr)
-            return 2
-        folders = [shared_data_dir() / "gcd_samples"]
-    files = sorted(f for d in folders for f in d.rglob("*_specification.json"))
-    if not files:
-        print(f"no *_specification.json under {', '.join(map(str, folders))}", file=sys.stderr)
+    files = spec_files(args.folders)
+    if files is None:
         return 2
     patterns = [load_pattern(f) for f in files]
     panels = [q for p in patterns for q in p.panels.values()]

@@ -13,6 +13,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from spec_folders import spec_files
+
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -23,17 +25,12 @@ def main(argv=None) -> int:
 
     from tqdm import tqdm
 
-    from sewnb.core.config import shared_data_dir
     from sewnb.core.report import emit
     from sewnb.pattern import load_pattern, save_pattern
 
-    folders = [Path(f) for f in args.folders]
-    if not folders:
-        if shared_data_dir() is None:
-            print("no folders given and shared/data is absent", file=sys.stderr)
-            return 2
-        folders = [shared_data_dir() / "gcd_samples"]
-    files = sorted(f for d in folders for f in d.rglob("*_specification.json"))
+    files = spec_files(args.folders)
+    if files is None:
+        return 2
 
     t = time.perf_counter()
     patterns = [load_pattern(f) for f in tqdm(files, desc="load", unit="spec", file=sys.stderr)]
