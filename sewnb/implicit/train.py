@@ -13,8 +13,11 @@ uniform queries every epoch, deterministically from ``(seed, epoch, index)``. Th
 the queries comes from :class:`Outline`, which keeps each panel's k-d tree
 (:class:`sewnb.implicit.fields.Polyline`) for the whole run instead of rebuilding it per call.
 
-Presets (:data:`PRESETS`): ``tutorial`` fits the 2-core CPU budget (<= 20 min), ``paper``
-has paper-scale sizes for a GPU. A checkpoint's ``config.json`` is the full preset dict
+A grid-decoder model (``decoder="grid"``, :mod:`sewnb.models.vae`) trains by :func:`grid_vae_loss`
+instead, on the exact field grids of :func:`field_grids` plus the same queries.
+
+Presets (:data:`PRESETS`): ``tutorial`` fits the 2-core CPU budget (<= 20 min), ``grid`` is the grid
+decoder with heatmap endpoints (about 18 min), ``paper`` has paper-scale sizes for a GPU. A checkpoint's ``config.json`` is the full preset dict
 (model, train, loss, sampling): ``checkpoints.load_or_train`` compares it exactly.
 """
 from __future__ import annotations
