@@ -17,8 +17,9 @@ A grid-decoder model (``decoder="grid"``, :mod:`sewnb.models.vae`) trains by :fu
 instead, on the exact field grids of :func:`field_grids` plus the same queries.
 
 Presets (:data:`PRESETS`): ``tutorial`` fits the 2-core CPU budget (<= 20 min), ``grid`` is the grid
-decoder with heatmap endpoints (about 18 min), ``paper`` has paper-scale sizes for a GPU. A checkpoint's ``config.json`` is the full preset dict
-(model, train, loss, sampling): ``checkpoints.load_or_train`` compares it exactly.
+decoder with heatmap endpoints (about 18 min), ``paper`` has paper-scale sizes for a GPU. A
+checkpoint's ``config.json`` is the full preset dict (model, train, loss, sampling):
+``checkpoints.load_or_train`` compares it exactly.
 """
 from __future__ import annotations
 
