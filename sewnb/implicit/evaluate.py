@@ -34,7 +34,7 @@ def mesh_settings(model) -> dict:
     """The mesher thresholds for ``model``: its design's defaults (:data:`GRID_MESH_DEFAULTS` for a
     heatmap endpoint channel, else :data:`MESH_DEFAULTS`), then the ``mesh`` section of its checkpoint
     config (``model.mesh``, set by :func:`load_vae`), if any."""
-    base = GRID_MESH_DEFAULTS if getattr(model.cfg, "endpoint", "udf") == "heatmap" else MESH_DEFAULTS
+    base = GRID_MESH_DEFAULTS if model.cfg.endpoint == "heatmap" else MESH_DEFAULTS
     return {**base, **(getattr(model, "mesh", None) or {})}
 
 # a vertex where the outline turns by less than this (degrees) is "smooth": a collinear split or a

@@ -217,7 +217,8 @@ def field_grid(outline, endpoints, n: int, truncate: float | None = None) -> np.
 
     ``outline`` is the panel's :class:`Outline` (normalised units), ``endpoints`` (K, 2) its
     corners; ``truncate`` clips d_p. The grid decoder's training target and the grid encoder's input
-    (:mod:`sewnb.models.vae`); a k-d tree query and a point-in-polygon test per node, ~3 ms at 64^2.
+    (:mod:`sewnb.models.vae`); a k-d tree query and a point-in-polygon test per node, ~50 ms per
+    panel at 64^2 on one thread (so training caches them, :func:`sewnb.implicit.train.field_grids`).
     """
     pts = lattice_points(n)
     dc = outline.sdf(pts)

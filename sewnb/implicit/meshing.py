@@ -306,6 +306,7 @@ def extract_meshes(field_fn, batch_size: int, resolution: int = DEFAULT_RESOLUTI
         raise ConfigError(f"endpoint_mode must be 'descent' or 'minima', got {endpoint_mode!r}")
     minima = endpoint_mode == "minima"
     vals = grid_values(field_fn, int(batch_size), resolution, dtype, eps, coarse)
+    # minima mode: no descent candidates (a threshold below every d_p); the endpoints come from the grid below
     state = _start_state(vals, resolution, -1.0 if minima else eps, candidate_stride)
     _project_and_descend(field_fn, state, n_project, 0 if minima else n_descent, dtype)
     for b, s in enumerate(state):

@@ -201,7 +201,6 @@ class PanelFieldDataset(torch.utils.data.Dataset):
             self.outlines.append(Outline(poly, sampling.get("max_segment", 0.01)))
             self.endpoints.append(np.asarray(ends, float))
             self.panels.append(panel)
-        self.encoder_grid, self.target_grid = encoder_grid, target_grid
         self.enc_grids = None if encoder_grid is None else \
             field_grids(self.outlines, self.endpoints, int(encoder_grid), udf_trunc, progress)
         if target_grid is None:
@@ -304,7 +303,8 @@ def grid_vae_loss(model, batch: dict, loss_cfg: dict):
     raw = dec.modulation(z)                                     # (B, 2, G, G)
     at_q = read_grid(raw, batch["query"])                       # (B, N, 2) raw channels
     g_dc, g_dp = batch["grid"][:, 0], batch["grid"][:, 1]
-    w = 1.0 + loss_cfg.get("near_weight", 4.0) * (g_dc.abs() < loss_cfg.get("near_width", 0.05)).float()
+    opt = {**OPTIONAL["loss"], **loss_cfg}
+    w = 1.0 + opt["near_weight"] * (g_dc.abs() < opt["near_width"]).float()
     l_sdf = (w * (raw[:, 0] - g_dc).abs()).sum() / w.sum() + (at_q[..., 0] - batch["sdf"]).abs().mean()
     if dec.heatmap:
         s2 = 2.0 * dec.sigma ** 2
@@ -312,10 +312,9 @@ def grid_vae_loss(model, batch: dict, loss_cfg: dict):
         l_end = (quality_focal(raw[:, 1], hg) / hg.sum().clamp_min(1.0)
                  + quality_focal(at_q[..., 1], hq) / hq.sum().clamp_min(1.0))
     else:
-        trunc = loss_cfg["udf_trunc"]
-        l_end = (raw[:, 1] - g_dp.clamp_max(trunc)).abs().mean() + (at_q[..., 1] - batch["udf"]).abs().mean()
+        l_end = (raw[:, 1] - g_dp).abs().mean() + (at_q[..., 1] - batch["udf"]).abs().mean()  # both truncated
     kl = kl_divergence(mu, logvar)
-    loss = l_sdf + loss_cfg.get("endpoint_weight", 1.0) * l_end + loss_cfg["lambda_kl"] * kl
+    loss = l_sdf + opt["endpoint_weight"] * l_end + loss_cfg["lambda_kl"] * kl
     return loss, {"sdf_l1": float(l_sdf.detach()), "endpoint": float(l_end.detach()), "kl": float(kl.detach())}
 
 

@@ -278,7 +278,6 @@ class GridDecoder(nn.Module):
         if self.heatmap:  # start with h ~ 0.02 everywhere (keypoint heads start low, as in CenterNet)
             with torch.no_grad():
                 self.head.bias[1] = -4.0
-        self.freq_alpha = None  # the MLP's coarse-to-fine knob; unused here (training sets it on any decoder)
 
     def modulation(self, z: torch.Tensor) -> torch.Tensor:
         """The raw output grids (B, 2, G, G): [d_c, d_p or heatmap logit] at the lattice nodes."""
