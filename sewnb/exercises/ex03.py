@@ -87,13 +87,9 @@ def _log_sigmoid(x):
 
 
 def _heat_dp(logit, sigma):
-    import torch
+    from ..models.vae import heatmap_distance
 
-    from ..models.vae import GridDecoder, VAEConfig
-
-    dec = GridDecoder(VAEConfig(decoder="grid", endpoint="heatmap", heat_sigma=sigma, grid=8,
-                                grid_channels=(4, 4)))
-    return dec.fields(torch.stack([torch.zeros_like(logit), logit], -1))[:, 1]
+    return heatmap_distance(logit, sigma)
 
 
 register(Exercise(
@@ -107,5 +103,5 @@ register(Exercise(
         Mistake("Mind the factor 2 inside the root: d² = −2σ² ln h.",
                 lambda logit, sigma: sigma * (-_log_sigmoid(logit)).sqrt()),
     ),
-    note="−ln sigmoid(ℓ) = softplus(−ℓ) is the stable form: GridDecoder.fields computes σ √(2 softplus(−ℓ)).",
+    note="−ln sigmoid(ℓ) = softplus(−ℓ) is the stable form: sewnb.models.vae.heatmap_distance is σ √(2 softplus(−ℓ)).",
 ))

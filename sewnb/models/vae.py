@@ -216,6 +216,12 @@ class FiLMDecoder(nn.Module):
         return torch.cat([torch.cat(v, dim=1) for v in by_row.values()])
 
 
+def heatmap_distance(logit: torch.Tensor, sigma: float) -> torch.Tensor:
+    """d_p from a heatmap logit, where ``h = sigmoid(logit) = exp(-d_p^2 / 2 sigma^2)``:
+    ``d_p = sigma sqrt(-2 ln h) = sigma sqrt(2 softplus(-logit))`` (the stable form)."""
+    return sigma * torch.sqrt(2.0 * nn.functional.softplus(-logit) + 1e-12)
+
+
 def lattice(n: int, dtype=torch.float32) -> torch.Tensor:
     """The ``n`` node coordinates of a grid over [-1, 1] (both ends included, as
     ``grid_sample(align_corners=True)`` reads them)."""
@@ -287,12 +293,11 @@ class GridDecoder(nn.Module):
         return self.head(torch.cat([h, coord_channels(len(h), h.shape[-1], h.dtype)], 1))
 
     def fields(self, raw: torch.Tensor) -> torch.Tensor:
-        """Raw channels (..., 2) -> (d_c, d_p) (..., 2); the heatmap logit becomes
-        ``d_p = sigma sqrt(2 softplus(-logit))``, i.e. ``sigma sqrt(-2 ln h)``."""
+        """Raw channels (..., 2) -> (d_c, d_p) (..., 2); the heatmap logit becomes d_p by
+        :func:`heatmap_distance`."""
         if not self.heatmap:
             return raw
-        dp = self.sigma * torch.sqrt(2.0 * nn.functional.softplus(-raw[..., 1]) + 1e-12)
-        return torch.stack([raw[..., 0], dp], -1)
+        return torch.stack([raw[..., 0], heatmap_distance(raw[..., 1], self.sigma)], -1)
 
     def forward(self, x: torch.Tensor, z: torch.Tensor | None = None, mod: torch.Tensor | None = None) -> torch.Tensor:
         """x (B, N, 2), z (B, D) or the grids ``mod`` -> (B, N, 2) = [d_c, d_p]."""
